@@ -1,0 +1,11 @@
+//! The PPO loss, the two actor-critic models that train through it, and the update.
+
+pub mod loss;
+pub mod mlp_model;
+pub mod model;
+pub mod randpol_model;
+pub mod ridge;
+pub mod update;
+
+pub use model::{ActorCritic, build_model};
+pub use update::{PpoUpdate, UpdateStats};

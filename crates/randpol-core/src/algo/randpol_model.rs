@@ -1,0 +1,293 @@
+//! RANDPOL's actor-critic: frozen random hidden layers (`RandomFeatures`)
+//! under trainable linear readouts and a direct std parameter.
+//!
+//! The frozen features of every rollout sample are computed once, while
+//! acting, and kept; each epoch and minibatch then only runs the readouts.
+//! A minibatch is processed in cache-sized chunks that gather their features
+//! once and do the readout forward, the loss gradient and the readout
+//! backward back to back, so each feature row is read from memory once per
+//! gradient step.
+
+use super::loss::{LossCoefs, LossSums, chunk_loss_grads};
+use super::model::{ActorCritic, ModelShape};
+use crate::config::ModelConfig;
+use crate::linalg::{Op, matmul};
+use crate::nn::{Mlp, MlpWorkspace, init_uniform_fan_in};
+use crate::params::ParamLayout;
+use crate::rng::{Stream, stream};
+use crate::storage::RolloutStorage;
+use rayon::prelude::*;
+
+/// A frozen random network whose last hidden activation is the feature vector.
+pub struct RandomFeatures {
+    pub net: Mlp,
+}
+
+impl RandomFeatures {
+    pub fn dim(&self) -> usize {
+        self.net.out_dim()
+    }
+}
+
+/// Rows per chunk of the fused readout pass: 256 rows of 400 features for
+/// actor and critic are 800 KB, which stays in a 2 MB L2.
+const CHUNK: usize = 256;
+/// Fixed number of gradient accumulators: the summation order is then the
+/// same whatever the thread count.
+const TASKS: usize = 16;
+
+struct TaskScratch {
+    phi_a: Vec<f32>,
+    phi_c: Vec<f32>,
+    mu: Vec<f32>,
+    v: Vec<f32>,
+    d_mu: Vec<f32>,
+    d_v: Vec<f32>,
+    /// This task's partial gradient over the trainable buffer.
+    grad: Vec<f32>,
+    d_std: Vec<f64>,
+    sums: LossSums,
+}
+
+pub struct RandomFeatureActorCritic {
+    shape: ModelShape,
+    layout: ParamLayout,
+    frozen_layout: ParamLayout,
+    params: Vec<f32>,
+    grads: Vec<f32>,
+    frozen: Vec<f32>,
+    pub actor_features: RandomFeatures,
+    pub critic_features: RandomFeatures,
+    /// Offsets in `params`.
+    actor_w: usize,
+    actor_b: usize,
+    critic_w: usize,
+    critic_b: usize,
+    /// Features kept for every rollout sample, `[S, F]`.
+    pub kept_actor: Vec<f32>,
+    pub kept_critic: Vec<f32>,
+    act_actor_ws: MlpWorkspace,
+    act_critic_ws: MlpWorkspace,
+    scratch: Vec<TaskScratch>,
+}
+
+impl RandomFeatureActorCritic {
+    pub fn new(cfg: &ModelConfig, shape: ModelShape, seed: u64) -> Self {
+        let mut frozen_layout = ParamLayout::default();
+        let mut adims = vec![shape.obs_dim];
+        adims.extend(&cfg.actor_hidden);
+        let mut cdims = vec![shape.critic_in_dim];
+        cdims.extend(&cfg.critic_hidden);
+        let actor_net = Mlp::register(&mut frozen_layout, "actor_features", &adims, cfg.activation, true);
+        let critic_net = Mlp::register(&mut frozen_layout, "critic_features", &cdims, cfg.activation, true);
+        let mut frozen = vec![0.0f32; frozen_layout.total];
+        let mut rng = stream(seed, Stream::FrozenFeatures);
+        for net in [&actor_net, &critic_net] {
+            for l in 0..net.num_layers() {
+                let (wr, br, fan_in, _) = net.layer_ranges(l);
+                let (w, b) = frozen.split_at_mut(br.start);
+                init_uniform_fan_in(&mut rng, &mut w[wr], &mut b[..br.len()], fan_in, cfg.feature_init_scale as f32);
+            }
+        }
+        let fa = actor_net.out_dim();
+        let fc = critic_net.out_dim();
+        let a = shape.action_dim;
+
+        let mut layout = ParamLayout::default();
+        let actor_w = layout.push("actor.readout.weight", &[a, fa]);
+        let actor_b = layout.push("actor.readout.bias", &[a]);
+        let std_off = layout.push("std", &[a]);
+        let critic_w = layout.push("critic.readout.weight", &[1, fc]);
+        let critic_b = layout.push("critic.readout.bias", &[1]);
+        let mut params = vec![0.0f32; layout.total];
+        let mut rng = stream(seed, Stream::TrainableInit);
+        {
+            let (w, b) = params.split_at_mut(actor_b);
+            init_uniform_fan_in(&mut rng, &mut w[actor_w..], &mut b[..a], fa, 1.0);
+            let (w, b) = params.split_at_mut(critic_b);
+            init_uniform_fan_in(&mut rng, &mut w[critic_w..], &mut b[..1], fc, 1.0);
+        }
+        params[std_off..std_off + a].fill(cfg.init_std as f32);
+        let scratch = (0..TASKS)
+            .map(|_| TaskScratch {
+                phi_a: vec![0.0; CHUNK * fa],
+                phi_c: vec![0.0; CHUNK * fc],
+                mu: vec![0.0; CHUNK * a],
+                v: vec![0.0; CHUNK],
+                d_mu: vec![0.0; CHUNK * a],
+                d_v: vec![0.0; CHUNK],
+                grad: vec![0.0; layout.total],
+                d_std: vec![0.0; a],
+                sums: LossSums::default(),
+            })
+            .collect();
+        Self {
+            act_actor_ws: actor_net.workspace(shape.act_batch),
+            act_critic_ws: critic_net.workspace(shape.act_batch),
+            kept_actor: vec![0.0; shape.rollout_samples * fa],
+            kept_critic: vec![0.0; shape.rollout_samples * fc],
+            grads: vec![0.0; layout.total],
+            actor_features: RandomFeatures { net: actor_net },
+            critic_features: RandomFeatures { net: critic_net },
+            shape,
+            layout,
+            frozen_layout,
+            params,
+            frozen,
+            actor_w,
+            actor_b,
+            critic_w,
+            critic_b,
+            scratch,
+        }
+    }
+
+    fn readout_actor(&self, phi: &[f32], n: usize, mu: &mut [f32]) {
+        let (a, fa) = (self.shape.action_dim, self.actor_features.dim());
+        readout(&self.params[self.actor_w..self.actor_w + a * fa], &self.params[self.actor_b..self.actor_b + a], phi, n, fa, mu);
+    }
+
+    fn readout_critic(&self, phi: &[f32], n: usize, v: &mut [f32]) {
+        let fc = self.critic_features.dim();
+        readout(&self.params[self.critic_w..self.critic_w + fc], &self.params[self.critic_b..self.critic_b + 1], phi, n, fc, v);
+    }
+
+    /// The critic's kept features and readout, for the ridge fit and its tests.
+    pub fn critic_readout_mut(&mut self) -> (&[f32], &mut [f32], usize) {
+        let fc = self.critic_features.dim();
+        let (lo, hi) = (self.critic_w, self.critic_b + 1);
+        (&self.kept_critic, &mut self.params[lo..hi], fc)
+    }
+}
+
+/// `out[n, k] = phi[n, f] w[k, f]^T + b`.
+fn readout(w: &[f32], b: &[f32], phi: &[f32], n: usize, f: usize, out: &mut [f32]) {
+    let k = b.len();
+    matmul(out, phi, Op::N, w, Op::T, n, f, k, false);
+    for row in out[..n * k].chunks_exact_mut(k) {
+        for (o, bb) in row.iter_mut().zip(b) {
+            *o += bb;
+        }
+    }
+}
+
+impl ActorCritic for RandomFeatureActorCritic {
+    fn layout(&self) -> &ParamLayout {
+        &self.layout
+    }
+    fn params(&self) -> &[f32] {
+        &self.params
+    }
+    fn params_and_grads(&mut self) -> (&mut [f32], &mut [f32]) {
+        (&mut self.params, &mut self.grads)
+    }
+    fn frozen_layout(&self) -> &ParamLayout {
+        &self.frozen_layout
+    }
+    fn frozen(&self) -> &[f32] {
+        &self.frozen
+    }
+    fn frozen_mut(&mut self) -> &mut [f32] {
+        &mut self.frozen
+    }
+    fn needs_stored_observations(&self) -> bool {
+        false
+    }
+
+    fn act(&mut self, obs: &[f32], critic_in: &[f32], n: usize, mu: &mut [f32], values: &mut [f32], slot: Option<usize>) {
+        let (fa, fc) = (self.actor_features.dim(), self.critic_features.dim());
+        self.actor_features.net.forward(&self.frozen, obs, n, &mut self.act_actor_ws);
+        self.critic_features.net.forward(&self.frozen, critic_in, n, &mut self.act_critic_ws);
+        let phi_a = &self.act_actor_ws.outs.last().unwrap()[..n * fa];
+        let phi_c = &self.act_critic_ws.outs.last().unwrap()[..n * fc];
+        self.readout_actor(phi_a, n, mu);
+        self.readout_critic(phi_c, n, values);
+        if let Some(t) = slot {
+            let base = t * self.shape.act_batch;
+            self.kept_actor[base * fa..(base + n) * fa].copy_from_slice(phi_a);
+            self.kept_critic[base * fc..(base + n) * fc].copy_from_slice(phi_c);
+        }
+    }
+
+    fn values(&mut self, critic_in: &[f32], n: usize, values: &mut [f32]) {
+        let fc = self.critic_features.dim();
+        self.critic_features.net.forward(&self.frozen, critic_in, n, &mut self.act_critic_ws);
+        let phi_c = &self.act_critic_ws.outs.last().unwrap()[..n * fc];
+        self.readout_critic(phi_c, n, values);
+    }
+
+    fn mean_action(&mut self, obs: &[f32], n: usize, mu: &mut [f32]) {
+        let fa = self.actor_features.dim();
+        self.actor_features.net.forward(&self.frozen, obs, n, &mut self.act_actor_ws);
+        let phi_a = &self.act_actor_ws.outs.last().unwrap()[..n * fa];
+        self.readout_actor(phi_a, n, mu);
+    }
+
+    fn minibatch_gradients(&mut self, st: &RolloutStorage, idx: &[u32], coefs: &LossCoefs) -> LossSums {
+        let (a, fa, fc) = (self.shape.action_dim, self.actor_features.dim(), self.critic_features.dim());
+        let mut std = vec![0.0f32; a];
+        self.effective_std(&mut std);
+        let n_chunks = idx.len().div_ceil(CHUNK);
+        let per_task = n_chunks.div_ceil(TASKS);
+        let mut scratch = std::mem::take(&mut self.scratch);
+        let this = &*self;
+        let (aw, ab, cw, cb) = (self.actor_w, self.actor_b, self.critic_w, self.critic_b);
+        scratch.par_iter_mut().enumerate().for_each(|(task, s)| {
+            s.grad.fill(0.0);
+            s.d_std.fill(0.0);
+            s.sums = LossSums::default();
+            for chunk in task * per_task..((task + 1) * per_task).min(n_chunks) {
+                let lo = chunk * CHUNK;
+                let hi = (lo + CHUNK).min(idx.len());
+                let ix = &idx[lo..hi];
+                let n = ix.len();
+                for (r, &smp) in ix.iter().enumerate() {
+                    let smp = smp as usize;
+                    s.phi_a[r * fa..(r + 1) * fa].copy_from_slice(&this.kept_actor[smp * fa..(smp + 1) * fa]);
+                    s.phi_c[r * fc..(r + 1) * fc].copy_from_slice(&this.kept_critic[smp * fc..(smp + 1) * fc]);
+                }
+                this.readout_actor(&s.phi_a, n, &mut s.mu);
+                this.readout_critic(&s.phi_c, n, &mut s.v);
+                let sums = chunk_loss_grads(st, ix, &s.mu, &s.v, &std, coefs, &mut s.d_mu, &mut s.d_v, &mut s.d_std);
+                s.sums.add(&sums);
+                // dW_actor += dmu^T phi_a ; db_actor += column sums of dmu.
+                matmul(&mut s.grad[aw..aw + a * fa], &s.d_mu, Op::T, &s.phi_a, Op::N, a, n, fa, true);
+                for row in s.d_mu[..n * a].chunks_exact(a) {
+                    for (g, d) in s.grad[ab..ab + a].iter_mut().zip(row) {
+                        *g += d;
+                    }
+                }
+                matmul(&mut s.grad[cw..cw + fc], &s.d_v, Op::T, &s.phi_c, Op::N, 1, n, fc, true);
+                s.grad[cb] += s.d_v[..n].iter().sum::<f32>();
+            }
+        });
+        self.grads.fill(0.0);
+        let mut sums = LossSums::default();
+        let mut d_std = vec![0.0f64; a];
+        for s in &scratch {
+            for (g, p) in self.grads.iter_mut().zip(&s.grad) {
+                *g += p;
+            }
+            for (d, p) in d_std.iter_mut().zip(&s.d_std) {
+                *d += p;
+            }
+            sums.add(&s.sums);
+        }
+        self.scratch = scratch;
+        let sr = self.std_range();
+        for (g, d) in self.grads[sr].iter_mut().zip(&d_std) {
+            *g = *d as f32;
+        }
+        sums
+    }
+
+    fn fit_critic_ridge(&mut self, st: &RolloutStorage, lambda: f64) -> Result<(), String> {
+        let fc = self.critic_features.dim();
+        let s = st.num_samples();
+        let sol = super::ridge::ridge_readout(&self.kept_critic[..s * fc], &st.returns[..s], s, fc, lambda)?;
+        let (cw, cb) = (self.critic_w, self.critic_b);
+        self.params[cw..cw + fc].copy_from_slice(&sol[..fc]);
+        self.params[cb] = sol[fc];
+        Ok(())
+    }
+}

@@ -1,0 +1,270 @@
+//! Checkpoints: one safetensors file holding every tensor (trainable and
+//! frozen parameters, Adam moments, normalizer statistics) and, in its
+//! header metadata, the resolved config and the rest of the run state
+//! (iteration, learning rate, RNG states, episode statistics, env state).
+//!
+//! Files are written atomically: a temporary file in the same folder,
+//! flushed to disk, then renamed over the target. A crash leaves either the
+//! old file or the new one, never half of one.
+
+use crate::runner::{EpisodeStats, OnPolicyRunner};
+use rand_chacha::ChaCha8Rng;
+use safetensors::tensor::{Dtype, SafeTensors, TensorView};
+use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+pub const FORMAT_VERSION: &str = "1";
+
+#[derive(Debug, thiserror::Error)]
+#[error("checkpoint {path}: {message}")]
+pub struct CheckpointError {
+    pub path: PathBuf,
+    pub message: String,
+}
+
+fn err(path: &Path, message: impl Into<String>) -> CheckpointError {
+    CheckpointError {
+        path: path.to_path_buf(),
+        message: message.into(),
+    }
+}
+
+/// The non-tensor state, stored as JSON in the header.
+#[derive(Debug, Serialize, Deserialize)]
+struct RunState {
+    iteration: usize,
+    total_steps: u64,
+    learning_rate: f64,
+    adam_t: u64,
+    action_rng: ChaCha8Rng,
+    shuffle_rng: ChaCha8Rng,
+    episodes: EpisodeStats,
+    obs_normalizer_count: Option<u64>,
+    critic_normalizer_count: Option<u64>,
+    reward_normalizer: Option<crate::normalizer::RewardNormalizer>,
+    env: serde_json::Value,
+}
+
+fn f32_bytes(x: &[f32]) -> Vec<u8> {
+    x.iter().flat_map(|v| v.to_le_bytes()).collect()
+}
+
+fn f64_bytes(x: &[f64]) -> Vec<u8> {
+    x.iter().flat_map(|v| v.to_le_bytes()).collect()
+}
+
+/// Writes `bytes` to `path` through a temporary file and a rename.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    std::fs::create_dir_all(dir)?;
+    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("checkpoint");
+    let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
+    {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+    }
+    std::fs::rename(&tmp, path)?;
+    if let Ok(d) = std::fs::File::open(dir) {
+        let _ = d.sync_all();
+    }
+    Ok(())
+}
+
+/// Saves the whole runner state and `config_toml` (the resolved config) to `path`.
+pub fn save(path: &Path, runner: &OnPolicyRunner, config_toml: &str) -> Result<(), CheckpointError> {
+    let mut owned: Vec<(String, Dtype, Vec<usize>, Vec<u8>)> = Vec::new();
+    let model = runner.model();
+    let params = model.params();
+    for e in &model.layout().entries {
+        let r = e.range();
+        owned.push((format!("param/{}", e.name), Dtype::F32, e.shape.clone(), f32_bytes(&params[r.clone()])));
+        owned.push((format!("adam_m/{}", e.name), Dtype::F32, e.shape.clone(), f32_bytes(&runner.update.adam.m[r.clone()])));
+        owned.push((format!("adam_v/{}", e.name), Dtype::F32, e.shape.clone(), f32_bytes(&runner.update.adam.v[r])));
+    }
+    let frozen = model.frozen();
+    for e in &model.frozen_layout().entries {
+        owned.push((format!("frozen/{}", e.name), Dtype::F32, e.shape.clone(), f32_bytes(&frozen[e.range()])));
+    }
+    for (prefix, norm) in [("obs_normalizer", &runner.obs_normalizer), ("critic_normalizer", &runner.critic_normalizer)] {
+        if let Some(n) = norm {
+            owned.push((format!("{prefix}.mean"), Dtype::F64, vec![n.dim()], f64_bytes(&n.mean)));
+            owned.push((format!("{prefix}.var"), Dtype::F64, vec![n.dim()], f64_bytes(&n.var)));
+        }
+    }
+    let state = RunState {
+        iteration: runner.iteration,
+        total_steps: runner.total_steps,
+        learning_rate: runner.update.learning_rate,
+        adam_t: runner.update.adam.t,
+        action_rng: runner.action_rng.clone(),
+        shuffle_rng: runner.update.shuffle_rng.clone(),
+        episodes: runner.episodes.clone(),
+        obs_normalizer_count: runner.obs_normalizer.as_ref().map(|n| n.count),
+        critic_normalizer_count: runner.critic_normalizer.as_ref().map(|n| n.count),
+        reward_normalizer: runner.reward_normalizer.clone(),
+        env: runner.env.save_state(),
+    };
+    let mut meta = HashMap::new();
+    meta.insert("randpol.format".to_string(), FORMAT_VERSION.to_string());
+    meta.insert("config".to_string(), config_toml.to_string());
+    meta.insert(
+        "state".to_string(),
+        serde_json::to_string(&state).map_err(|e| err(path, format!("cannot encode the run state: {e}")))?,
+    );
+    let views: Vec<(String, TensorView)> = owned
+        .iter()
+        .map(|(n, d, s, b)| (n.clone(), TensorView::new(*d, s.clone(), b).expect("sizes match by construction")))
+        .collect();
+    let bytes = safetensors::serialize(views, Some(meta)).map_err(|e| err(path, format!("cannot serialize: {e}")))?;
+    write_atomic(path, &bytes).map_err(|e| err(path, format!("cannot write: {e}")))
+}
+
+fn parse(path: &Path, bytes: &[u8]) -> Result<(HashMap<String, String>, usize), CheckpointError> {
+    let (n, meta) = SafeTensors::read_metadata(bytes).map_err(|e| {
+        err(path, format!("is not a readable safetensors file ({e:?}); it may be truncated or corrupt"))
+    })?;
+    let m = meta
+        .metadata()
+        .clone()
+        .ok_or_else(|| err(path, "has no randpol metadata (not a randpol checkpoint)"))?;
+    match m.get("randpol.format") {
+        Some(v) if v == FORMAT_VERSION => Ok((m, n)),
+        Some(v) => Err(err(path, format!("has format version {v}; this randpol reads version {FORMAT_VERSION}"))),
+        None => Err(err(path, "has no randpol.format entry (not a randpol checkpoint)")),
+    }
+}
+
+/// The resolved config stored in a checkpoint, to rebuild its runner.
+pub fn read_config(path: &Path) -> Result<String, CheckpointError> {
+    let bytes = std::fs::read(path).map_err(|e| err(path, format!("cannot read: {e}")))?;
+    let (m, _) = parse(path, &bytes)?;
+    m.get("config").cloned().ok_or_else(|| err(path, "has no config entry"))
+}
+
+/// Checks the file completely without applying it (header, every tensor's
+/// bounds, the state JSON).
+pub fn verify(path: &Path) -> Result<(), CheckpointError> {
+    let bytes = std::fs::read(path).map_err(|e| err(path, format!("cannot read: {e}")))?;
+    let (m, _) = parse(path, &bytes)?;
+    SafeTensors::deserialize(&bytes)
+        .map_err(|e| err(path, format!("tensor data is truncated or corrupt ({e:?})")))?;
+    let s = m.get("state").ok_or_else(|| err(path, "has no state entry"))?;
+    serde_json::from_str::<RunState>(s).map_err(|e| err(path, format!("run state is unreadable: {e}")))?;
+    Ok(())
+}
+
+fn read_f32(path: &Path, st: &SafeTensors, name: &str, shape: &[usize], out: &mut [f32]) -> Result<(), CheckpointError> {
+    let t = st.tensor(name).map_err(|_| err(path, format!("has no tensor `{name}` (was it written by another model?)")))?;
+    if t.shape() != shape || t.dtype() != Dtype::F32 {
+        return Err(err(
+            path,
+            format!(
+                "tensor `{name}` has shape {:?} ({:?}) but this model expects {:?} (F32); the checkpoint belongs to a different configuration",
+                t.shape(),
+                t.dtype(),
+                shape
+            ),
+        ));
+    }
+    for (o, c) in out.iter_mut().zip(t.data().chunks_exact(4)) {
+        *o = f32::from_le_bytes([c[0], c[1], c[2], c[3]]);
+    }
+    Ok(())
+}
+
+fn read_f64(path: &Path, st: &SafeTensors, name: &str, dim: usize, out: &mut [f64]) -> Result<(), CheckpointError> {
+    let t = st.tensor(name).map_err(|_| err(path, format!("has no tensor `{name}`")))?;
+    if t.shape() != [dim] || t.dtype() != Dtype::F64 {
+        return Err(err(
+            path,
+            format!("tensor `{name}` has shape {:?} but this model expects [{dim}] (F64)", t.shape()),
+        ));
+    }
+    for (o, c) in out.iter_mut().zip(t.data().chunks_exact(8)) {
+        *o = f64::from_le_bytes(c.try_into().unwrap());
+    }
+    Ok(())
+}
+
+/// Restores a runner built from the same config. Everything is checked
+/// before anything is applied, so a refused file leaves the runner as it was.
+pub fn load(path: &Path, runner: &mut OnPolicyRunner) -> Result<(), CheckpointError> {
+    let bytes = std::fs::read(path).map_err(|e| err(path, format!("cannot read: {e}")))?;
+    let (m, _) = parse(path, &bytes)?;
+    let st = SafeTensors::deserialize(&bytes)
+        .map_err(|e| err(path, format!("tensor data is truncated or corrupt ({e:?})")))?;
+    let state: RunState = serde_json::from_str(m.get("state").ok_or_else(|| err(path, "has no state entry"))?)
+        .map_err(|e| err(path, format!("run state is unreadable: {e}")))?;
+
+    let layout = runner.model.layout().clone();
+    let frozen_layout = runner.model.frozen_layout().clone();
+    let mut params = vec![0.0f32; layout.total];
+    let mut adam_m = vec![0.0f32; layout.total];
+    let mut adam_v = vec![0.0f32; layout.total];
+    for e in &layout.entries {
+        let r = e.range();
+        read_f32(path, &st, &format!("param/{}", e.name), &e.shape, &mut params[r.clone()])?;
+        read_f32(path, &st, &format!("adam_m/{}", e.name), &e.shape, &mut adam_m[r.clone()])?;
+        read_f32(path, &st, &format!("adam_v/{}", e.name), &e.shape, &mut adam_v[r])?;
+    }
+    let mut frozen = vec![0.0f32; frozen_layout.total];
+    for e in &frozen_layout.entries {
+        read_f32(path, &st, &format!("frozen/{}", e.name), &e.shape, &mut frozen[e.range()])?;
+    }
+    let mut norms = Vec::new();
+    for (prefix, norm, count) in [
+        ("obs_normalizer", &runner.obs_normalizer, state.obs_normalizer_count),
+        ("critic_normalizer", &runner.critic_normalizer, state.critic_normalizer_count),
+    ] {
+        if let Some(n) = norm {
+            let mut n = n.clone();
+            let d = n.dim();
+            read_f64(path, &st, &format!("{prefix}.mean"), d, &mut n.mean)?;
+            read_f64(path, &st, &format!("{prefix}.var"), d, &mut n.var)?;
+            n.count = count.ok_or_else(|| err(path, format!("has no {prefix} count")))?;
+            n.invalidate();
+            norms.push(Some(n));
+        } else {
+            norms.push(None);
+        }
+    }
+    let num_envs = runner.env.spec().num_envs;
+    if state.episodes.current_return.len() != num_envs {
+        return Err(err(
+            path,
+            format!(
+                "was written with {} envs; this run has {num_envs}",
+                state.episodes.current_return.len()
+            ),
+        ));
+    }
+    if state.reward_normalizer.is_some() != runner.reward_normalizer.is_some() {
+        return Err(err(path, "reward normalization setting differs from this config"));
+    }
+    // Validate the env state on a scratch copy? Envs restore all-or-nothing themselves.
+    runner
+        .env
+        .load_state(&state.env)
+        .map_err(|e| err(path, format!("env state refused: {e}")))?;
+
+    let (p, _) = runner.model.params_and_grads();
+    p.copy_from_slice(&params);
+    runner.model.frozen_mut().copy_from_slice(&frozen);
+    runner.update.adam.m = adam_m;
+    runner.update.adam.v = adam_v;
+    runner.update.adam.t = state.adam_t;
+    runner.update.learning_rate = state.learning_rate;
+    runner.update.shuffle_rng = state.shuffle_rng;
+    runner.action_rng = state.action_rng;
+    runner.episodes = state.episodes;
+    runner.iteration = state.iteration;
+    runner.total_steps = state.total_steps;
+    runner.reward_normalizer = state.reward_normalizer;
+    runner.critic_normalizer = norms.pop().unwrap();
+    runner.obs_normalizer = norms.pop().unwrap();
+    runner.restore_observations();
+    Ok(())
+}

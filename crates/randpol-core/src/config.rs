@@ -1,0 +1,197 @@
+//! The learning core's configuration: serde structs that reject unknown
+//! keys, with the rsl_rl / paper defaults, and range checks that name the key.
+
+use crate::nn::Activation;
+use serde::{Deserialize, Serialize};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum AlgorithmKind {
+    /// Full MLP actor and critic, everything trained.
+    Ppo,
+    /// Frozen random hidden layers, trained linear readouts and std.
+    Randpol,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Schedule {
+    Fixed,
+    /// rsl_rl's adaptive-KL learning rate.
+    Adaptive,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CriticFit {
+    /// SGD on the clipped value loss with the shared optimizer (the paper).
+    Sgd,
+    /// Closed-form regularized least squares of the readout on the features.
+    Ridge,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CriticObs {
+    /// The critic reads the privileged observation.
+    Privileged,
+    /// The critic reads the policy observation.
+    Policy,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct AlgorithmConfig {
+    pub kind: AlgorithmKind,
+    pub num_steps_per_env: usize,
+    pub num_learning_epochs: usize,
+    pub num_mini_batches: usize,
+    pub gamma: f64,
+    pub lam: f64,
+    pub learning_rate: f64,
+    pub schedule: Schedule,
+    pub desired_kl: f64,
+    pub clip_param: f64,
+    pub entropy_coef: f64,
+    pub value_loss_coef: f64,
+    pub max_grad_norm: f64,
+    pub use_clipped_value_loss: bool,
+    pub normalize_advantage: bool,
+    pub obs_normalization: bool,
+    pub reward_normalization: bool,
+    pub critic_fit: CriticFit,
+    /// Ridge strength, relative to the mean squared feature (scale-free).
+    pub ridge_lambda: f64,
+}
+
+impl Default for AlgorithmConfig {
+    /// rsl_rl's PPO defaults (as Isaac Lab's Go2 config sets them).
+    fn default() -> Self {
+        Self {
+            kind: AlgorithmKind::Ppo,
+            num_steps_per_env: 24,
+            num_learning_epochs: 5,
+            num_mini_batches: 4,
+            gamma: 0.99,
+            lam: 0.95,
+            learning_rate: 1e-3,
+            schedule: Schedule::Adaptive,
+            desired_kl: 0.01,
+            clip_param: 0.2,
+            entropy_coef: 0.01,
+            value_loss_coef: 1.0,
+            max_grad_norm: 1.0,
+            use_clipped_value_loss: true,
+            normalize_advantage: true,
+            obs_normalization: true,
+            reward_normalization: false,
+            critic_fit: CriticFit::Sgd,
+            ridge_lambda: 1e-3,
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ModelConfig {
+    /// PPO: the trained hidden widths. RANDPOL: the frozen hidden widths,
+    /// the last one being the feature dimension.
+    pub actor_hidden: Vec<usize>,
+    pub critic_hidden: Vec<usize>,
+    pub activation: Activation,
+    pub init_std: f64,
+    pub critic_obs: CriticObs,
+    /// RANDPOL: frozen weights and biases are U[-s/sqrt(fan_in), s/sqrt(fan_in)].
+    pub feature_init_scale: f64,
+}
+
+impl Default for ModelConfig {
+    fn default() -> Self {
+        Self {
+            actor_hidden: vec![512, 256, 128],
+            critic_hidden: vec![512, 256, 128],
+            activation: Activation::Elu,
+            init_std: 1.0,
+            critic_obs: CriticObs::Privileged,
+            feature_init_scale: 1.0,
+        }
+    }
+}
+
+/// A range error in a config, naming the key and what it accepts.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("config key `{key}` = {value}: {allowed}")]
+pub struct ConfigError {
+    pub key: String,
+    pub value: String,
+    pub allowed: String,
+}
+
+fn check(ok: bool, key: &str, value: impl std::fmt::Display, allowed: &str) -> Result<(), ConfigError> {
+    if ok {
+        Ok(())
+    } else {
+        Err(ConfigError {
+            key: key.into(),
+            value: value.to_string(),
+            allowed: allowed.into(),
+        })
+    }
+}
+
+impl AlgorithmConfig {
+    pub fn validate(&self, prefix: &str) -> Result<(), ConfigError> {
+        let k = |name: &str| format!("{prefix}.{name}");
+        check(self.num_steps_per_env >= 1, &k("num_steps_per_env"), self.num_steps_per_env, "an integer >= 1")?;
+        check(self.num_learning_epochs >= 1, &k("num_learning_epochs"), self.num_learning_epochs, "an integer >= 1")?;
+        check(self.num_mini_batches >= 1, &k("num_mini_batches"), self.num_mini_batches, "an integer >= 1")?;
+        check((0.0..=1.0).contains(&self.gamma), &k("gamma"), self.gamma, "a number in [0, 1]")?;
+        check((0.0..=1.0).contains(&self.lam), &k("lam"), self.lam, "a number in [0, 1]")?;
+        check(
+            self.learning_rate > 0.0 && self.learning_rate < 1.0,
+            &k("learning_rate"),
+            self.learning_rate,
+            "a number in (0, 1)",
+        )?;
+        check(self.desired_kl > 0.0, &k("desired_kl"), self.desired_kl, "a number > 0")?;
+        check(self.clip_param > 0.0, &k("clip_param"), self.clip_param, "a number > 0")?;
+        check(self.entropy_coef >= 0.0, &k("entropy_coef"), self.entropy_coef, "a number >= 0")?;
+        check(self.value_loss_coef >= 0.0, &k("value_loss_coef"), self.value_loss_coef, "a number >= 0")?;
+        check(self.max_grad_norm > 0.0, &k("max_grad_norm"), self.max_grad_norm, "a number > 0")?;
+        check(self.ridge_lambda >= 0.0, &k("ridge_lambda"), self.ridge_lambda, "a number >= 0")?;
+        check(
+            !(self.kind == AlgorithmKind::Ppo && self.critic_fit == CriticFit::Ridge),
+            &k("critic_fit"),
+            "\"ridge\"",
+            "\"sgd\" for PPO (ridge needs a fixed feature map: kind = \"randpol\")",
+        )?;
+        Ok(())
+    }
+}
+
+impl ModelConfig {
+    pub fn validate(&self, prefix: &str, kind: AlgorithmKind) -> Result<(), ConfigError> {
+        let k = |name: &str| format!("{prefix}.{name}");
+        let min = if kind == AlgorithmKind::Randpol { 1 } else { 0 };
+        check(
+            self.actor_hidden.len() >= min && self.actor_hidden.iter().all(|&w| w > 0),
+            &k("actor_hidden"),
+            format!("{:?}", self.actor_hidden),
+            "a list of positive widths (RANDPOL needs at least one frozen layer)",
+        )?;
+        check(
+            self.critic_hidden.len() >= min && self.critic_hidden.iter().all(|&w| w > 0),
+            &k("critic_hidden"),
+            format!("{:?}", self.critic_hidden),
+            "a list of positive widths (RANDPOL needs at least one frozen layer)",
+        )?;
+        check(self.init_std > 0.0, &k("init_std"), self.init_std, "a number > 0")?;
+        check(
+            self.feature_init_scale > 0.0,
+            &k("feature_init_scale"),
+            self.feature_init_scale,
+            "a number > 0",
+        )?;
+        Ok(())
+    }
+}

@@ -1,0 +1,132 @@
+//! The batched environment interface every task implements.
+//!
+//! The learning core drives `N` environments in lock step. All buffers are
+//! structure-of-arrays, row-major `[num_envs, dim]`, in `f32`, so that a
+//! policy forward pass reads them directly as a matrix.
+
+use std::collections::BTreeMap;
+
+/// Per-step outputs of a [`VecEnv`], owned by the env and overwritten by each step.
+#[derive(Debug, Clone, Default)]
+pub struct StepBuffers {
+    /// Policy observation, `[num_envs, obs_dim]`.
+    pub obs: Vec<f32>,
+    /// Critic (privileged) observation, `[num_envs, critic_obs_dim]`.
+    pub critic_obs: Vec<f32>,
+    /// Reward of the last step, `[num_envs]`.
+    pub rewards: Vec<f32>,
+    /// 1 where the episode ended in a failure state (no bootstrap).
+    pub terminated: Vec<u8>,
+    /// 1 where the episode hit its time limit (bootstrapped).
+    pub truncated: Vec<u8>,
+}
+
+impl StepBuffers {
+    pub fn new(num_envs: usize, obs_dim: usize, critic_obs_dim: usize) -> Self {
+        Self {
+            obs: vec![0.0; num_envs * obs_dim],
+            critic_obs: vec![0.0; num_envs * critic_obs_dim],
+            rewards: vec![0.0; num_envs],
+            terminated: vec![0; num_envs],
+            truncated: vec![0; num_envs],
+        }
+    }
+}
+
+/// Scalars an env logs during an iteration (`Episode_Reward/<term>`,
+/// `Metrics/...`, `Curriculum/...`), averaged over the events that produced
+/// them, as rsl_rl averages `extras["log"]`.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct EpisodeExtras {
+    entries: BTreeMap<String, (f64, u64)>,
+}
+
+impl EpisodeExtras {
+    /// Adds one observation of `key`.
+    pub fn add(&mut self, key: &str, value: f64) {
+        self.add_weighted(key, value, 1);
+    }
+
+    /// Adds `count` observations whose sum is `sum`.
+    pub fn add_weighted(&mut self, key: &str, sum: f64, count: u64) {
+        if let Some(e) = self.entries.get_mut(key) {
+            e.0 += sum;
+            e.1 += count;
+        } else {
+            self.entries.insert(key.to_string(), (sum, count));
+        }
+    }
+
+    /// Replaces `key` by a single value (for levels and other states, not events).
+    pub fn set(&mut self, key: &str, value: f64) {
+        self.entries.insert(key.to_string(), (value, 1));
+    }
+
+    pub fn mean(&self, key: &str) -> Option<f64> {
+        self.entries
+            .get(key)
+            .filter(|e| e.1 > 0)
+            .map(|e| e.0 / e.1 as f64)
+    }
+
+    /// Iterates `(key, mean)` in key order.
+    pub fn means(&self) -> impl Iterator<Item = (&str, f64)> {
+        self.entries
+            .iter()
+            .filter(|(_, e)| e.1 > 0)
+            .map(|(k, e)| (k.as_str(), e.0 / e.1 as f64))
+    }
+
+    pub fn merge(&mut self, other: &EpisodeExtras) {
+        for (k, (s, c)) in &other.entries {
+            self.add_weighted(k, *s, *c);
+        }
+    }
+
+    pub fn clear(&mut self) {
+        self.entries.clear();
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.entries.is_empty()
+    }
+}
+
+/// Shapes of a task, known before any env is built.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct EnvSpec {
+    pub num_envs: usize,
+    pub obs_dim: usize,
+    pub critic_obs_dim: usize,
+    pub action_dim: usize,
+    /// Policy steps per episode before truncation.
+    pub max_episode_steps: usize,
+}
+
+/// `N` environments stepped together, with auto-reset.
+///
+/// After [`VecEnv::step`], [`VecEnv::buffers`] holds the observation that the
+/// *next* action must be computed from: for an env whose episode just ended,
+/// that is already the first observation of its new episode (auto-reset),
+/// while `rewards`, `terminated` and `truncated` describe the step that ended.
+pub trait VecEnv: Send {
+    fn spec(&self) -> EnvSpec;
+
+    /// Resets every env, seeding all randomness from `seed`. When
+    /// `random_episode_length` is set, each env's elapsed-step counter starts
+    /// at a uniform integer in `[0, max_episode_steps)` so resets desynchronize.
+    fn reset(&mut self, seed: u64, random_episode_length: bool);
+
+    /// Applies `actions` (`[num_envs, action_dim]`) and advances one policy step.
+    fn step(&mut self, actions: &[f32]);
+
+    fn buffers(&self) -> &StepBuffers;
+
+    /// Moves the extras logged since the last call into `out`.
+    fn drain_extras(&mut self, out: &mut EpisodeExtras);
+
+    /// Complete state (physics, counters, RNG) for bit-identical resume.
+    fn save_state(&self) -> serde_json::Value;
+
+    fn load_state(&mut self, state: &serde_json::Value) -> Result<(), String>;
+}

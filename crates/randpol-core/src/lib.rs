@@ -1,0 +1,31 @@
+//! randpol-core: the learning core of randpol.
+//!
+//! RANDPOL (frozen random hidden layers, trained linear readouts) and PPO,
+//! both trained through one rsl_rl-style on-policy loop. This crate knows
+//! nothing about any physics engine: tasks plug in through [`env::VecEnv`].
+//!
+//! Layout, one idea per module:
+//! - [`env`]: the batched environment interface.
+//! - [`linalg`]: the GEMM wrapper every dense layer goes through.
+//! - [`nn`]: layers, their hand-written backward passes, the Gaussian policy.
+//! - [`params`]: flat parameter buffers with named views.
+//! - [`optim`]: Adam and gradient-norm clipping.
+//! - [`normalizer`]: observation and reward normalization.
+//! - [`storage`]: rollout storage and GAE.
+//! - [`algo`]: the PPO loss, the two actor-critic models, the update.
+//! - [`runner`]: collection, learning, episode statistics, resumable state.
+//! - [`checkpoint`]: atomic safetensors checkpoints.
+//! - [`config`]: serde configs that reject unknown keys.
+
+pub mod algo;
+pub mod checkpoint;
+pub mod config;
+pub mod env;
+pub mod linalg;
+pub mod nn;
+pub mod normalizer;
+pub mod optim;
+pub mod params;
+pub mod rng;
+pub mod runner;
+pub mod storage;

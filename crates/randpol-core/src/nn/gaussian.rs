@@ -1,0 +1,85 @@
+//! The diagonal Gaussian policy head with a state-independent, directly
+//! parameterized standard deviation (rsl_rl's `noise_std_type = "scalar"`).
+
+use rand::Rng;
+use rand_distr::StandardNormal;
+
+/// Half of ln(2 pi).
+pub const HALF_LN_2PI: f32 = 0.918_938_5;
+
+/// Smallest std the head will use: the raw parameter is clamped here so a
+/// gradient step that drives it through zero cannot produce NaNs.
+pub const MIN_STD: f32 = 1e-6;
+
+pub struct DiagGaussian;
+
+impl DiagGaussian {
+    /// The std actually used for a raw parameter value.
+    #[inline]
+    pub fn effective_std(raw: f32) -> f32 {
+        raw.max(MIN_STD)
+    }
+
+    /// Log-density of `a` summed over action dimensions.
+    #[inline]
+    pub fn log_prob(mu: &[f32], std: &[f32], a: &[f32]) -> f32 {
+        let mut s = 0.0f32;
+        for j in 0..mu.len() {
+            let z = (a[j] - mu[j]) / std[j];
+            s += -0.5 * z * z - std[j].ln() - HALF_LN_2PI;
+        }
+        s
+    }
+
+    /// Entropy summed over action dimensions.
+    pub fn entropy(std: &[f32]) -> f32 {
+        std.iter().map(|s| 0.5 + HALF_LN_2PI + s.ln()).sum()
+    }
+
+    /// KL(old || new) summed over action dimensions (the closed form
+    /// `torch.distributions.kl_divergence` uses).
+    #[inline]
+    pub fn kl(mu_old: &[f32], std_old: &[f32], mu_new: &[f32], std_new: &[f32]) -> f32 {
+        let mut s = 0.0f32;
+        for j in 0..mu_old.len() {
+            let d = mu_old[j] - mu_new[j];
+            s += (std_new[j] / std_old[j]).ln() + (std_old[j] * std_old[j] + d * d) / (2.0 * std_new[j] * std_new[j])
+                - 0.5;
+        }
+        s
+    }
+
+    /// Draws `a = mu + std * eps` into `out` and returns the log-prob.
+    #[inline]
+    pub fn sample<R: Rng>(rng: &mut R, mu: &[f32], std: &[f32], out: &mut [f32]) -> f32 {
+        let mut lp = 0.0f32;
+        for j in 0..mu.len() {
+            let eps: f32 = rng.sample(StandardNormal);
+            out[j] = mu[j] + std[j] * eps;
+            lp += -0.5 * eps * eps - std[j].ln() - HALF_LN_2PI;
+        }
+        lp
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn entropy_of_unit_std_is_1_4189_per_dimension() {
+        let e = DiagGaussian::entropy(&[1.0; 29]);
+        assert!((e - 29.0 * 1.418_938_5).abs() < 1e-4, "{e}");
+    }
+
+    #[test]
+    fn log_prob_and_kl_match_hand_values() {
+        // N(0.5 | mu 0, std 2): -0.5*(0.25)^2 - ln 2 - 0.9189385
+        let lp = DiagGaussian::log_prob(&[0.0], &[2.0], &[0.5]);
+        assert!((lp - (-0.03125 - std::f32::consts::LN_2 - HALF_LN_2PI)).abs() < 1e-6);
+        // KL(N(0,1) || N(1,2)) = ln 2 + (1 + 1)/8 - 0.5
+        let kl = DiagGaussian::kl(&[0.0], &[1.0], &[1.0], &[2.0]);
+        assert!((kl - (std::f32::consts::LN_2 + 0.25 - 0.5)).abs() < 1e-6);
+        assert_eq!(DiagGaussian::kl(&[0.3, -1.0], &[0.7, 1.1], &[0.3, -1.0], &[0.7, 1.1]), 0.0);
+    }
+}

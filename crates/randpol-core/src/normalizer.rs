@@ -1,0 +1,193 @@
+//! Observation and reward normalization with rsl_rl's semantics.
+
+use serde::{Deserialize, Serialize};
+
+/// rsl_rl's `EmpiricalNormalization`: the exact running mean and population
+/// variance of everything seen (batches pooled across envs), applied as
+/// `(x - mean) / (std + eps)` with `eps = 0.01` added to the std.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct EmpiricalNormalizer {
+    pub mean: Vec<f64>,
+    pub var: Vec<f64>,
+    pub count: u64,
+    pub eps: f64,
+    /// Stop updating once `count` reaches this many samples.
+    pub until: Option<u64>,
+    /// Cached `1 / (std + eps)` and mean in f32 for the hot path.
+    #[serde(skip)]
+    cache: Option<(Vec<f32>, Vec<f32>)>,
+}
+
+impl EmpiricalNormalizer {
+    pub fn new(dim: usize) -> Self {
+        Self {
+            mean: vec![0.0; dim],
+            var: vec![1.0; dim],
+            count: 0,
+            eps: 1e-2,
+            until: None,
+            cache: None,
+        }
+    }
+
+    pub fn dim(&self) -> usize {
+        self.mean.len()
+    }
+
+    pub fn std(&self) -> Vec<f64> {
+        self.var.iter().map(|v| v.sqrt()).collect()
+    }
+
+    /// Folds a batch (`[rows, dim]`) into the statistics (Chan's parallel combine).
+    pub fn update(&mut self, x: &[f32], rows: usize) {
+        if rows == 0 || self.until.is_some_and(|u| self.count >= u) {
+            return;
+        }
+        let d = self.dim();
+        let n = rows as f64;
+        self.count += rows as u64;
+        let rate = n / self.count as f64;
+        for j in 0..d {
+            let mut s = 0.0f64;
+            for r in 0..rows {
+                s += x[r * d + j] as f64;
+            }
+            let mean_x = s / n;
+            let mut ss = 0.0f64;
+            for r in 0..rows {
+                let e = x[r * d + j] as f64 - mean_x;
+                ss += e * e;
+            }
+            let var_x = ss / n;
+            let delta = mean_x - self.mean[j];
+            let new_mean = self.mean[j] + rate * delta;
+            self.var[j] += rate * (var_x - self.var[j] + delta * (mean_x - new_mean));
+            self.mean[j] = new_mean;
+        }
+        self.cache = None;
+    }
+
+    /// Drops the cached f32 copy after the statistics were replaced wholesale.
+    pub fn invalidate(&mut self) {
+        self.cache = None;
+    }
+
+    fn cache(&mut self) -> &(Vec<f32>, Vec<f32>) {
+        if self.cache.is_none() {
+            let mean = self.mean.iter().map(|&m| m as f32).collect();
+            let inv = self.var.iter().map(|&v| (1.0 / (v.sqrt() + self.eps)) as f32).collect();
+            self.cache = Some((mean, inv));
+        }
+        self.cache.as_ref().unwrap()
+    }
+
+    /// Writes the normalized `x` into `out` (both `[rows, dim]`).
+    pub fn normalize(&mut self, x: &[f32], out: &mut [f32]) {
+        let d = self.dim();
+        let (mean, inv) = self.cache();
+        for (xr, or) in x.chunks_exact(d).zip(out.chunks_exact_mut(d)) {
+            for j in 0..d {
+                or[j] = (xr[j] - mean[j]) * inv[j];
+            }
+        }
+    }
+}
+
+/// Reward scaling by the running std of the discounted return, as rsl_rl's
+/// `EmpiricalDiscountedVariationNormalization`: each env keeps
+/// `R <- gamma R + r` (never reset, as there), an [`EmpiricalNormalizer`]
+/// tracks the spread of `R`, and rewards are divided by its std.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct RewardNormalizer {
+    pub gamma: f64,
+    pub discounted: Vec<f64>,
+    pub stats: EmpiricalNormalizer,
+    started: bool,
+    #[serde(skip)]
+    scratch: Vec<f32>,
+}
+
+impl RewardNormalizer {
+    pub fn new(num_envs: usize, gamma: f64) -> Self {
+        Self {
+            gamma,
+            discounted: vec![0.0; num_envs],
+            stats: EmpiricalNormalizer::new(1),
+            started: false,
+            scratch: Vec::new(),
+        }
+    }
+
+    /// Updates the statistics with this step's rewards and scales them in place.
+    pub fn normalize_in_place(&mut self, rewards: &mut [f32]) {
+        self.scratch.clear();
+        for (d, &r) in self.discounted.iter_mut().zip(rewards.iter()) {
+            *d = if self.started { *d * self.gamma + r as f64 } else { r as f64 };
+            self.scratch.push(*d as f32);
+        }
+        self.started = true;
+        self.stats.update(&self.scratch, self.scratch.len());
+        let std = self.stats.var[0].sqrt();
+        if std > 0.0 {
+            let inv = (1.0 / std) as f32;
+            for r in rewards.iter_mut() {
+                *r *= inv;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn running_statistics_match_a_two_pass_computation() {
+        let dim = 3;
+        let batches: Vec<Vec<f32>> = (0..5)
+            .map(|b| (0..(4 + b) * dim).map(|i| ((i * 31 + b * 7) % 23) as f32 * 0.37 - 3.0 + b as f32).collect())
+            .collect();
+        let mut norm = EmpiricalNormalizer::new(dim);
+        let mut all: Vec<f32> = Vec::new();
+        for b in &batches {
+            norm.update(b, b.len() / dim);
+            all.extend(b);
+        }
+        let rows = all.len() / dim;
+        assert_eq!(norm.count, rows as u64);
+        for j in 0..dim {
+            let mean: f64 = (0..rows).map(|r| all[r * dim + j] as f64).sum::<f64>() / rows as f64;
+            let var: f64 = (0..rows).map(|r| (all[r * dim + j] as f64 - mean).powi(2)).sum::<f64>() / rows as f64;
+            assert!((norm.mean[j] - mean).abs() < 1e-9, "mean {j}");
+            assert!((norm.var[j] - var).abs() < 1e-9, "var {j}");
+        }
+        let mut out = vec![0.0f32; dim];
+        norm.normalize(&all[..dim], &mut out);
+        let want = (all[0] as f64 - norm.mean[0]) / (norm.var[0].sqrt() + 0.01);
+        assert!((out[0] as f64 - want).abs() < 1e-5);
+    }
+
+    #[test]
+    fn normalizer_freezes_after_until() {
+        let mut norm = EmpiricalNormalizer::new(1);
+        norm.until = Some(2);
+        norm.update(&[1.0, 3.0], 2);
+        norm.update(&[100.0], 1);
+        assert_eq!(norm.count, 2);
+        assert!((norm.mean[0] - 2.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn reward_normalizer_divides_by_discounted_return_std() {
+        let mut rn = RewardNormalizer::new(2, 0.5);
+        let mut r = vec![1.0f32, 3.0];
+        rn.normalize_in_place(&mut r);
+        // Discounted returns {1, 3}: population std 1, so rewards pass unchanged.
+        assert!((r[0] - 1.0).abs() < 1e-6 && (r[1] - 3.0).abs() < 1e-6);
+        let mut r = vec![1.0f32, 1.0];
+        rn.normalize_in_place(&mut r);
+        // Returns now {1.5, 2.5}; pooled over {1, 3, 1.5, 2.5}: mean 2, var 0.625.
+        let s = 0.625f64.sqrt() as f32;
+        assert!((r[0] - 1.0 / s).abs() < 1e-5);
+    }
+}

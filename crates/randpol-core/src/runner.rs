@@ -1,0 +1,380 @@
+//! The on-policy runner: collect a rollout, learn from it, keep episode
+//! statistics, as rsl_rl's `OnPolicyRunner` does.
+//!
+//! Timing follows rsl_rl: collection time covers acting and env steps;
+//! learning time runs from the end of collection through the last optimizer
+//! step, so the bootstrap value pass and GAE count as learning.
+
+use crate::algo::model::ModelShape;
+use crate::algo::{ActorCritic, PpoUpdate, UpdateStats, build_model};
+use crate::config::{AlgorithmConfig, CriticObs, ModelConfig};
+use crate::env::{EpisodeExtras, VecEnv};
+use crate::nn::DiagGaussian;
+use crate::normalizer::{EmpiricalNormalizer, RewardNormalizer};
+use crate::rng::{Stream, env_seed, stream};
+use crate::storage::{RolloutStorage, bootstrap_time_out};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+use std::collections::VecDeque;
+use std::time::Instant;
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RunnerConfig {
+    pub max_iterations: usize,
+    pub seed: u64,
+    /// Write a checkpoint every this many iterations (and at the end).
+    pub save_interval: usize,
+    /// Worker threads for rayon and GEMM; 0 = one per core.
+    pub threads: usize,
+    /// Desynchronize resets by starting episodes at random lengths.
+    pub random_episode_length: bool,
+}
+
+impl Default for RunnerConfig {
+    fn default() -> Self {
+        Self {
+            max_iterations: 1000,
+            seed: 1,
+            save_interval: 50,
+            threads: 0,
+            random_episode_length: true,
+        }
+    }
+}
+
+/// Episodes kept for the running means (rsl_rl's `deque(maxlen=100)`).
+pub const EPISODE_WINDOW: usize = 100;
+
+/// Per-env episode accumulators and the last finished episodes.
+#[derive(Debug, Clone, Default, Serialize, Deserialize, PartialEq)]
+pub struct EpisodeStats {
+    pub current_return: Vec<f64>,
+    pub current_length: Vec<u64>,
+    pub returns: VecDeque<f64>,
+    pub lengths: VecDeque<f64>,
+    pub finished: u64,
+}
+
+impl EpisodeStats {
+    fn new(n: usize) -> Self {
+        Self {
+            current_return: vec![0.0; n],
+            current_length: vec![0; n],
+            ..Default::default()
+        }
+    }
+
+    fn record(&mut self, rewards: &[f32], terminated: &[u8], truncated: &[u8]) {
+        for e in 0..rewards.len() {
+            self.current_return[e] += rewards[e] as f64;
+            self.current_length[e] += 1;
+            if terminated[e] != 0 || truncated[e] != 0 {
+                if self.returns.len() == EPISODE_WINDOW {
+                    self.returns.pop_front();
+                    self.lengths.pop_front();
+                }
+                self.returns.push_back(self.current_return[e]);
+                self.lengths.push_back(self.current_length[e] as f64);
+                self.current_return[e] = 0.0;
+                self.current_length[e] = 0;
+                self.finished += 1;
+            }
+        }
+    }
+
+    pub fn mean_return(&self) -> Option<f64> {
+        (!self.returns.is_empty()).then(|| self.returns.iter().sum::<f64>() / self.returns.len() as f64)
+    }
+
+    pub fn mean_length(&self) -> Option<f64> {
+        (!self.lengths.is_empty()).then(|| self.lengths.iter().sum::<f64>() / self.lengths.len() as f64)
+    }
+}
+
+/// What one iteration produced, for the console, CSV and TensorBoard.
+#[derive(Debug, Clone, Default)]
+pub struct IterationLog {
+    pub iteration: usize,
+    pub total_steps: u64,
+    pub collection_time: f64,
+    pub learning_time: f64,
+    pub update: UpdateStats,
+    pub mean_reward: Option<f64>,
+    pub mean_episode_length: Option<f64>,
+    pub extras: EpisodeExtras,
+}
+
+impl IterationLog {
+    /// Every scalar under rsl_rl's TensorBoard names.
+    pub fn scalars(&self, steps_per_iteration: usize) -> Vec<(String, f64)> {
+        let mut v = vec![
+            ("Loss/value".to_string(), self.update.value_loss),
+            ("Loss/surrogate".to_string(), self.update.surrogate_loss),
+            ("Loss/entropy".to_string(), self.update.entropy),
+            ("Loss/learning_rate".to_string(), self.update.learning_rate),
+            ("Policy/mean_std".to_string(), self.update.mean_std),
+            ("Policy/kl".to_string(), self.update.kl),
+            ("Policy/clip_fraction".to_string(), self.update.clip_fraction),
+            ("Perf/collection_time".to_string(), self.collection_time),
+            ("Perf/learning_time".to_string(), self.learning_time),
+            (
+                "Perf/total_fps".to_string(),
+                steps_per_iteration as f64 / (self.collection_time + self.learning_time).max(1e-12),
+            ),
+        ];
+        if let Some(r) = self.mean_reward {
+            v.push(("Train/mean_reward".into(), r));
+        }
+        if let Some(l) = self.mean_episode_length {
+            v.push(("Train/mean_episode_length".into(), l));
+        }
+        for (k, m) in self.extras.means() {
+            v.push((k.to_string(), m));
+        }
+        v
+    }
+}
+
+pub struct OnPolicyRunner {
+    pub algo_cfg: AlgorithmConfig,
+    pub model_cfg: ModelConfig,
+    pub runner_cfg: RunnerConfig,
+    pub env: Box<dyn VecEnv>,
+    pub model: Box<dyn ActorCritic>,
+    pub update: PpoUpdate,
+    pub storage: RolloutStorage,
+    pub obs_normalizer: Option<EmpiricalNormalizer>,
+    pub critic_normalizer: Option<EmpiricalNormalizer>,
+    pub reward_normalizer: Option<RewardNormalizer>,
+    pub action_rng: ChaCha8Rng,
+    pub episodes: EpisodeStats,
+    pub iteration: usize,
+    pub total_steps: u64,
+    critic_reads_policy_obs: bool,
+    obs_n: Vec<f32>,
+    critic_n: Vec<f32>,
+    mu: Vec<f32>,
+    values: Vec<f32>,
+    actions: Vec<f32>,
+    std: Vec<f32>,
+    rewards: Vec<f32>,
+    extras: EpisodeExtras,
+}
+
+impl OnPolicyRunner {
+    /// Builds the model for `env`'s shapes and resets the env from the run seed.
+    pub fn new(
+        algo_cfg: AlgorithmConfig,
+        model_cfg: ModelConfig,
+        runner_cfg: RunnerConfig,
+        mut env: Box<dyn VecEnv>,
+    ) -> Result<Self, String> {
+        algo_cfg.validate("algorithm").map_err(|e| e.to_string())?;
+        model_cfg.validate("model", algo_cfg.kind).map_err(|e| e.to_string())?;
+        let spec = env.spec();
+        let n = spec.num_envs;
+        let t = algo_cfg.num_steps_per_env;
+        let critic_reads_policy_obs = model_cfg.critic_obs == CriticObs::Policy;
+        let critic_in_dim = if critic_reads_policy_obs { spec.obs_dim } else { spec.critic_obs_dim };
+        let samples = n * t;
+        let minibatch = samples / algo_cfg.num_mini_batches;
+        if minibatch == 0 {
+            return Err(format!(
+                "algorithm.num_mini_batches = {} exceeds the {samples} samples of a rollout",
+                algo_cfg.num_mini_batches
+            ));
+        }
+        let shape = ModelShape {
+            obs_dim: spec.obs_dim,
+            critic_in_dim,
+            action_dim: spec.action_dim,
+            rollout_samples: samples,
+            act_batch: n,
+            minibatch,
+        };
+        let seed = runner_cfg.seed;
+        let model = build_model(algo_cfg.kind, &model_cfg, shape, seed);
+        let storage = RolloutStorage::new(
+            n,
+            t,
+            spec.obs_dim,
+            critic_in_dim,
+            spec.action_dim,
+            model.needs_stored_observations(),
+        );
+        let update = PpoUpdate::new(&algo_cfg, model.layout().total, seed);
+        env.reset(env_seed(seed), runner_cfg.random_episode_length);
+        let mut runner = Self {
+            obs_normalizer: algo_cfg.obs_normalization.then(|| EmpiricalNormalizer::new(spec.obs_dim)),
+            critic_normalizer: (algo_cfg.obs_normalization && !critic_reads_policy_obs)
+                .then(|| EmpiricalNormalizer::new(spec.critic_obs_dim)),
+            reward_normalizer: algo_cfg.reward_normalization.then(|| RewardNormalizer::new(n, algo_cfg.gamma)),
+            action_rng: stream(seed, Stream::ActionNoise),
+            episodes: EpisodeStats::new(n),
+            iteration: 0,
+            total_steps: 0,
+            critic_reads_policy_obs,
+            obs_n: vec![0.0; n * spec.obs_dim],
+            critic_n: vec![0.0; n * critic_in_dim],
+            mu: vec![0.0; n * spec.action_dim],
+            values: vec![0.0; n],
+            actions: vec![0.0; n * spec.action_dim],
+            std: vec![0.0; spec.action_dim],
+            rewards: vec![0.0; n],
+            extras: EpisodeExtras::default(),
+            algo_cfg,
+            model_cfg,
+            runner_cfg,
+            env,
+            model,
+            update,
+            storage,
+        };
+        runner.refresh_observations(true);
+        Ok(runner)
+    }
+
+    /// Normalizes the env's current observations into the policy's inputs,
+    /// folding them into the statistics first when `update_stats`.
+    fn refresh_observations(&mut self, update_stats: bool) {
+        let n = self.env.spec().num_envs;
+        let buf = self.env.buffers();
+        match &mut self.obs_normalizer {
+            Some(norm) => {
+                if update_stats {
+                    norm.update(&buf.obs, n);
+                }
+                norm.normalize(&buf.obs, &mut self.obs_n);
+            }
+            None => self.obs_n.copy_from_slice(&buf.obs),
+        }
+        if self.critic_reads_policy_obs {
+            self.critic_n.copy_from_slice(&self.obs_n);
+        } else {
+            match &mut self.critic_normalizer {
+                Some(norm) => {
+                    if update_stats {
+                        norm.update(&buf.critic_obs, n);
+                    }
+                    norm.normalize(&buf.critic_obs, &mut self.critic_n);
+                }
+                None => self.critic_n.copy_from_slice(&buf.critic_obs),
+            }
+        }
+    }
+
+    /// After loading a checkpoint: rebuild the policy inputs from the
+    /// restored env without touching the restored statistics.
+    pub fn restore_observations(&mut self) {
+        self.refresh_observations(false);
+    }
+
+    pub fn steps_per_iteration(&self) -> usize {
+        self.storage.num_samples()
+    }
+
+    /// Fills the rollout storage with `num_steps_per_env` steps of every env.
+    pub fn collect(&mut self) -> Result<(), String> {
+        let spec = self.env.spec();
+        let (n, a) = (spec.num_envs, spec.action_dim);
+        let (od, cd) = (self.storage.obs_dim, self.storage.critic_obs_dim);
+        let gamma = self.algo_cfg.gamma as f32;
+        self.model.effective_std(&mut self.std);
+        for t in 0..self.storage.num_steps {
+            self.model
+                .act(&self.obs_n, &self.critic_n, n, &mut self.mu, &mut self.values, Some(t));
+            let base = t * n;
+            for e in 0..n {
+                let s = base + e;
+                let lp = DiagGaussian::sample(
+                    &mut self.action_rng,
+                    &self.mu[e * a..(e + 1) * a],
+                    &self.std,
+                    &mut self.actions[e * a..(e + 1) * a],
+                );
+                self.storage.log_probs[s] = lp;
+            }
+            let st = &mut self.storage;
+            if !st.obs.is_empty() {
+                st.obs[base * od..(base + n) * od].copy_from_slice(&self.obs_n);
+                st.critic_obs[base * cd..(base + n) * cd].copy_from_slice(&self.critic_n);
+            }
+            st.actions[base * a..(base + n) * a].copy_from_slice(&self.actions);
+            st.mu[base * a..(base + n) * a].copy_from_slice(&self.mu);
+            for e in 0..n {
+                st.sigma[(base + e) * a..(base + e + 1) * a].copy_from_slice(&self.std);
+            }
+            st.values[base..base + n].copy_from_slice(&self.values);
+
+            self.env.step(&self.actions);
+            let buf = self.env.buffers();
+            if let Some(e) = buf.rewards.iter().position(|r| !r.is_finite()) {
+                return Err(format!(
+                    "env {e} returned a non-finite reward ({}) at iteration {}, step {t}",
+                    buf.rewards[e], self.iteration
+                ));
+            }
+            if let Some(i) = buf.obs.iter().position(|x| !x.is_finite()) {
+                return Err(format!(
+                    "env {} returned a non-finite observation (entry {}) at iteration {}, step {t}",
+                    i / od,
+                    i % od,
+                    self.iteration
+                ));
+            }
+            self.episodes.record(&buf.rewards, &buf.terminated, &buf.truncated);
+            self.rewards.copy_from_slice(&buf.rewards);
+            for e in 0..n {
+                self.storage.dones[base + e] = (buf.terminated[e] != 0 || buf.truncated[e] != 0) as u8;
+            }
+            let truncated: &[u8] = &buf.truncated;
+            if let Some(rn) = &mut self.reward_normalizer {
+                rn.normalize_in_place(&mut self.rewards);
+            }
+            for e in 0..n {
+                self.storage.rewards[base + e] =
+                    bootstrap_time_out(self.rewards[e], self.values[e], truncated[e] != 0, gamma);
+            }
+            self.refresh_observations(true);
+            self.env.drain_extras(&mut self.extras);
+        }
+        self.total_steps += (self.storage.num_steps * n) as u64;
+        Ok(())
+    }
+
+    /// The bootstrap value pass, GAE and the PPO update.
+    pub fn learn(&mut self) -> Result<UpdateStats, String> {
+        let n = self.env.spec().num_envs;
+        self.model.values(&self.critic_n, n, &mut self.values);
+        self.storage
+            .compute_returns(&self.values, self.algo_cfg.gamma as f32, self.algo_cfg.lam as f32);
+        self.update.update(self.model.as_mut(), &mut self.storage)
+    }
+
+    /// One full iteration: collection, then learning, both timed.
+    pub fn run_iteration(&mut self) -> Result<IterationLog, String> {
+        let start = Instant::now();
+        self.extras.clear();
+        self.collect()?;
+        let collection_time = start.elapsed().as_secs_f64();
+        let learn_start = Instant::now();
+        let update = self.learn()?;
+        let learning_time = learn_start.elapsed().as_secs_f64();
+        self.iteration += 1;
+        Ok(IterationLog {
+            iteration: self.iteration,
+            total_steps: self.total_steps,
+            collection_time,
+            learning_time,
+            update,
+            mean_reward: self.episodes.mean_return(),
+            mean_episode_length: self.episodes.mean_length(),
+            extras: self.extras.clone(),
+        })
+    }
+
+    pub fn model(&self) -> &dyn ActorCritic {
+        self.model.as_ref()
+    }
+}
