@@ -18,6 +18,7 @@
 //! - [`config`]: serde configs that reject unknown keys.
 
 pub mod algo;
+pub mod bench;
 pub mod checkpoint;
 pub mod config;
 pub mod env;

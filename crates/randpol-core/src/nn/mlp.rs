@@ -140,15 +140,7 @@ impl Mlp {
             let n_out = batch * v.out_dim;
             // dZ = dY * act'(Y), in place in grad_a.
             if self.activated(l) {
-                let act = self.activation;
-                ws.grad_a[..n_out]
-                    .par_chunks_mut(4096)
-                    .zip(ws.outs[l][..n_out].par_chunks(4096))
-                    .for_each(|(g, y)| {
-                        for (g, y) in g.iter_mut().zip(y) {
-                            *g *= act.grad_from_output(*y);
-                        }
-                    });
+                scale_by_activation_grad(&mut ws.grad_a[..n_out], &ws.outs[l][..n_out], self.activation);
             }
             let input: &[f32] = if l == 0 { x } else { &ws.outs[l - 1] };
             // dW += dZ^T X
@@ -179,25 +171,41 @@ impl Mlp {
     }
 }
 
-/// `y = act(y + bias)` row by row, in parallel over row blocks.
+/// `y = act(y + bias)` row by row, in parallel over row blocks. The
+/// activation is matched once per block, so each inner loop is a plain
+/// vectorizable pass (a per-element `match` kept LLVM from vectorizing and
+/// cost more than the GEMM itself).
 fn bias_activation(y: &mut [f32], bias: &[f32], act: Option<Activation>) {
-    let cols = bias.len();
-    let rows_per_task = (16384 / cols).max(1);
-    y.par_chunks_mut(rows_per_task * cols).for_each(|block| {
-        for row in block.chunks_exact_mut(cols) {
-            match act {
-                Some(a) => {
-                    for (v, b) in row.iter_mut().zip(bias) {
-                        *v = a.apply(*v + b);
-                    }
-                }
-                None => {
-                    for (v, b) in row.iter_mut().zip(bias) {
-                        *v += b;
-                    }
-                }
+    #[inline(always)]
+    fn pass(block: &mut [f32], bias: &[f32], f: impl Fn(f32) -> f32) {
+        for row in block.chunks_exact_mut(bias.len()) {
+            for (v, b) in row.iter_mut().zip(bias) {
+                *v = f(*v + b);
             }
         }
+    }
+    let cols = bias.len();
+    let rows_per_task = (16384 / cols).max(1);
+    y.par_chunks_mut(rows_per_task * cols).for_each(|block| match act {
+        Some(Activation::Elu) => pass(block, bias, |x| Activation::Elu.apply(x)),
+        Some(Activation::Relu) => pass(block, bias, |x| x.max(0.0)),
+        Some(Activation::Tanh) => pass(block, bias, |x| x.tanh()),
+        None => pass(block, bias, |x| x),
+    });
+}
+
+/// `g *= act'(y)`, the activation's derivative through its output.
+fn scale_by_activation_grad(g: &mut [f32], y: &[f32], act: Activation) {
+    #[inline(always)]
+    fn pass(g: &mut [f32], y: &[f32], f: impl Fn(f32) -> f32) {
+        for (g, y) in g.iter_mut().zip(y) {
+            *g *= f(*y);
+        }
+    }
+    g.par_chunks_mut(16384).zip(y.par_chunks(16384)).for_each(|(g, y)| match act {
+        Activation::Elu => pass(g, y, |y| Activation::Elu.grad_from_output(y)),
+        Activation::Relu => pass(g, y, |y| Activation::Relu.grad_from_output(y)),
+        Activation::Tanh => pass(g, y, |y| Activation::Tanh.grad_from_output(y)),
     });
 }
 

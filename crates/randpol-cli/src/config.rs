@@ -1,0 +1,170 @@
+//! A training run's whole configuration: the core's algorithm, model and
+//! runner sections plus the task, read from TOML that rejects unknown keys.
+
+use anyhow::{Context, Result, anyhow, bail};
+use randpol_core::config::{AlgorithmConfig, ModelConfig};
+use randpol_core::runner::RunnerConfig;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+use crate::tasks::TaskConfig;
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrainConfig {
+    #[serde(default)]
+    pub algorithm: AlgorithmConfig,
+    #[serde(default)]
+    pub model: ModelConfig,
+    #[serde(default)]
+    pub runner: RunnerConfig,
+    pub task: TaskConfig,
+}
+
+/// The presets shipped in `configs/`, compiled in so the binary finds them
+/// from any working directory.
+pub const PRESETS: &[(&str, &str)] = &[
+    ("pendulum-ppo", include_str!("../../../configs/pendulum-ppo.toml")),
+    ("pendulum-randpol", include_str!("../../../configs/pendulum-randpol.toml")),
+    ("go2-ppo-paper", include_str!("../../../configs/go2-ppo-paper.toml")),
+    ("go2-randpol-paper", include_str!("../../../configs/go2-randpol-paper.toml")),
+];
+
+pub fn preset_text(name: &str) -> Result<&'static str> {
+    PRESETS.iter().find(|(n, _)| *n == name).map(|(_, t)| *t).ok_or_else(|| {
+        let names: Vec<&str> = PRESETS.iter().map(|(n, _)| *n).collect();
+        anyhow!("unknown preset `{name}`; the presets are: {}", names.join(", "))
+    })
+}
+
+/// Parses the value of a `--set key=value` as TOML (number, bool, array,
+/// quoted string), falling back to a bare string.
+fn parse_value(raw: &str) -> toml::Value {
+    match toml::from_str::<toml::Table>(&format!("v = {raw}")) {
+        Ok(mut t) => t.remove("v").unwrap(),
+        Err(_) => toml::Value::String(raw.to_string()),
+    }
+}
+
+/// Applies `key.path=value` to a parsed config table.
+pub fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<()> {
+    let (key, raw) = assignment
+        .split_once('=')
+        .ok_or_else(|| anyhow!("--set `{assignment}`: expected key=value, for example algorithm.learning_rate=3e-4"))?;
+    let key = key.trim();
+    let parts: Vec<&str> = key.split('.').collect();
+    if parts.len() < 2 || parts.iter().any(|p| p.is_empty()) {
+        bail!("--set `{assignment}`: the key must name a section and a field, for example runner.seed=3");
+    }
+    let mut cur = table;
+    for p in &parts[..parts.len() - 1] {
+        cur = cur
+            .entry(p.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+            .as_table_mut()
+            .ok_or_else(|| anyhow!("--set `{assignment}`: `{p}` is a value, not a section"))?;
+    }
+    cur.insert(parts[parts.len() - 1].to_string(), parse_value(raw.trim()));
+    Ok(())
+}
+
+impl TrainConfig {
+    /// Parses `text` (from `origin`, for messages), applies `overrides`, validates.
+    pub fn from_toml(text: &str, origin: &str, overrides: &[String]) -> Result<Self> {
+        let mut table: toml::Table = toml::from_str(text).with_context(|| format!("{origin} is not valid TOML"))?;
+        for o in overrides {
+            apply_override(&mut table, o)?;
+        }
+        let cfg: TrainConfig = toml::Value::Table(table)
+            .try_into()
+            .map_err(|e: toml::de::Error| anyhow!("{origin}: {}", e.message().trim()))
+            .with_context(|| {
+                if overrides.is_empty() {
+                    "invalid config".to_string()
+                } else {
+                    format!("invalid config after --set {}", overrides.join(" --set "))
+                }
+            })?;
+        cfg.validate().with_context(|| format!("{origin}: invalid value"))?;
+        Ok(cfg)
+    }
+
+    pub fn load(preset: Option<&str>, file: Option<&Path>, overrides: &[String]) -> Result<Self> {
+        match (preset, file) {
+            (Some(p), None) => Self::from_toml(preset_text(p)?, &format!("preset `{p}`"), overrides),
+            (None, Some(f)) => {
+                let text = std::fs::read_to_string(f).with_context(|| format!("cannot read config {}", f.display()))?;
+                Self::from_toml(&text, &f.display().to_string(), overrides)
+            }
+            (Some(_), Some(_)) => bail!("give either --preset or --config, not both"),
+            (None, None) => bail!("give --preset NAME or --config FILE"),
+        }
+    }
+
+    pub fn validate(&self) -> Result<()> {
+        self.algorithm.validate("algorithm")?;
+        self.model.validate("model", self.algorithm.kind)?;
+        if self.runner.max_iterations == 0 {
+            bail!("config key `runner.max_iterations` = 0: an integer >= 1");
+        }
+        if self.runner.save_interval == 0 {
+            bail!("config key `runner.save_interval` = 0: an integer >= 1");
+        }
+        self.task.validate()?;
+        Ok(())
+    }
+
+    pub fn to_toml(&self) -> String {
+        toml::to_string_pretty(self).expect("a config always serializes")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_preset_parses_and_validates() {
+        for (name, text) in PRESETS {
+            TrainConfig::from_toml(text, name, &[]).unwrap_or_else(|e| panic!("{name}: {e:#}"));
+        }
+    }
+
+    #[test]
+    fn resolved_config_round_trips() {
+        let c = TrainConfig::load(Some("pendulum-randpol"), None, &[]).unwrap();
+        let again = TrainConfig::from_toml(&c.to_toml(), "resolved", &[]).unwrap();
+        assert_eq!(c, again);
+    }
+
+    #[test]
+    fn overrides_apply_and_unknown_keys_fail_naming_the_key() {
+        let c = TrainConfig::load(
+            Some("pendulum-ppo"),
+            None,
+            &["algorithm.learning_rate=3e-4".into(), "runner.seed=7".into(), "model.activation=\"tanh\"".into()],
+        )
+        .unwrap();
+        assert_eq!(c.algorithm.learning_rate, 3e-4);
+        assert_eq!(c.runner.seed, 7);
+        let e = TrainConfig::load(Some("pendulum-ppo"), None, &["algorithm.learning_rat=1".into()]).unwrap_err();
+        let msg = format!("{e:#}");
+        assert!(msg.contains("learning_rat"), "{msg}");
+        let e = TrainConfig::load(Some("pendulum-ppo"), None, &["task.num_env=3".into()]).unwrap_err();
+        assert!(format!("{e:#}").contains("num_env"), "{e:#}");
+    }
+
+    #[test]
+    fn wrong_types_and_ranges_fail_naming_the_key() {
+        let e = TrainConfig::load(Some("pendulum-ppo"), None, &["algorithm.gamma=\"high\"".into()]).unwrap_err();
+        assert!(format!("{e:#}").contains("gamma"), "{e:#}");
+        let e = TrainConfig::load(Some("pendulum-ppo"), None, &["algorithm.gamma=1.5".into()]).unwrap_err();
+        let msg = format!("{e:#}");
+        assert!(msg.contains("algorithm.gamma") && msg.contains("[0, 1]"), "{msg}");
+        let e = TrainConfig::load(Some("pendulum-ppo"), None, &["algorithm.schedule=\"cosine\"".into()]).unwrap_err();
+        let msg = format!("{e:#}");
+        assert!(msg.contains("cosine") && msg.contains("adaptive"), "{msg}");
+        let e = TrainConfig::load(Some("nope"), None, &[]).unwrap_err();
+        assert!(format!("{e:#}").contains("pendulum-randpol"));
+    }
+}
