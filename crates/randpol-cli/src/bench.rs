@@ -41,7 +41,11 @@ fn one(preset: &str, envs: usize, iterations: usize) -> Result<LearnBench> {
 
 pub fn run(cmd: BenchCommand) -> Result<()> {
     match cmd {
-        BenchCommand::Learn { iterations, envs, json } => {
+        BenchCommand::Learn {
+            iterations,
+            envs,
+            json,
+        } => {
             let threads = rayon::current_num_threads();
             let ppo = one("go2-ppo-paper", envs, iterations)?;
             let randpol = one("go2-randpol-paper", envs, iterations)?;
@@ -56,19 +60,35 @@ pub fn run(cmd: BenchCommand) -> Result<()> {
                 });
                 println!("{}", serde_json::to_string_pretty(&v)?);
             } else {
-                println!("learning phase per iteration ({threads} threads, {iterations} timed iterations each, synthetic rollouts)");
+                println!(
+                    "learning phase per iteration ({threads} threads, {iterations} timed iterations each, synthetic rollouts)"
+                );
                 println!();
-                println!("| algorithm | envs x steps | samples | s / iter (min-max) | us / sample |");
+                println!(
+                    "| algorithm | envs x steps | samples | s / iter (min-max) | us / sample |"
+                );
                 println!("|---|---|---|---|---|");
-                for (name, b) in [("PPO (512,256,128)", &ppo), ("RANDPOL (500,400 frozen)", &randpol)] {
+                for (name, b) in [
+                    ("PPO (512,256,128)", &ppo),
+                    ("RANDPOL (500,400 frozen)", &randpol),
+                ] {
                     println!(
                         "| {name} | {} x {} | {} | {:.3} ({:.3}-{:.3}) | {:.2} |",
-                        b.num_envs, b.num_steps, b.samples_per_iter, b.seconds_per_iter, b.min_seconds, b.max_seconds, b.us_per_sample
+                        b.num_envs,
+                        b.num_steps,
+                        b.samples_per_iter,
+                        b.seconds_per_iter,
+                        b.min_seconds,
+                        b.max_seconds,
+                        b.us_per_sample
                     );
                 }
                 println!();
                 println!("RANDPOL / PPO per sample: {ratio:.3}");
-                println!("RANDPOL / PPO per iteration: {:.3}", randpol.seconds_per_iter / ppo.seconds_per_iter);
+                println!(
+                    "RANDPOL / PPO per iteration: {:.3}",
+                    randpol.seconds_per_iter / ppo.seconds_per_iter
+                );
             }
             Ok(())
         }

@@ -24,17 +24,36 @@ pub struct TrainConfig {
 /// The presets shipped in `configs/`, compiled in so the binary finds them
 /// from any working directory.
 pub const PRESETS: &[(&str, &str)] = &[
-    ("pendulum-ppo", include_str!("../../../configs/pendulum-ppo.toml")),
-    ("pendulum-randpol", include_str!("../../../configs/pendulum-randpol.toml")),
-    ("go2-ppo-paper", include_str!("../../../configs/go2-ppo-paper.toml")),
-    ("go2-randpol-paper", include_str!("../../../configs/go2-randpol-paper.toml")),
+    (
+        "pendulum-ppo",
+        include_str!("../../../configs/pendulum-ppo.toml"),
+    ),
+    (
+        "pendulum-randpol",
+        include_str!("../../../configs/pendulum-randpol.toml"),
+    ),
+    (
+        "go2-ppo-paper",
+        include_str!("../../../configs/go2-ppo-paper.toml"),
+    ),
+    (
+        "go2-randpol-paper",
+        include_str!("../../../configs/go2-randpol-paper.toml"),
+    ),
 ];
 
 pub fn preset_text(name: &str) -> Result<&'static str> {
-    PRESETS.iter().find(|(n, _)| *n == name).map(|(_, t)| *t).ok_or_else(|| {
-        let names: Vec<&str> = PRESETS.iter().map(|(n, _)| *n).collect();
-        anyhow!("unknown preset `{name}`; the presets are: {}", names.join(", "))
-    })
+    PRESETS
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|(_, t)| *t)
+        .ok_or_else(|| {
+            let names: Vec<&str> = PRESETS.iter().map(|(n, _)| *n).collect();
+            anyhow!(
+                "unknown preset `{name}`; the presets are: {}",
+                names.join(", ")
+            )
+        })
 }
 
 /// Parses the value of a `--set key=value` as TOML (number, bool, array,
@@ -48,13 +67,17 @@ fn parse_value(raw: &str) -> toml::Value {
 
 /// Applies `key.path=value` to a parsed config table.
 pub fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<()> {
-    let (key, raw) = assignment
-        .split_once('=')
-        .ok_or_else(|| anyhow!("--set `{assignment}`: expected key=value, for example algorithm.learning_rate=3e-4"))?;
+    let (key, raw) = assignment.split_once('=').ok_or_else(|| {
+        anyhow!(
+            "--set `{assignment}`: expected key=value, for example algorithm.learning_rate=3e-4"
+        )
+    })?;
     let key = key.trim();
     let parts: Vec<&str> = key.split('.').collect();
     if parts.len() < 2 || parts.iter().any(|p| p.is_empty()) {
-        bail!("--set `{assignment}`: the key must name a section and a field, for example runner.seed=3");
+        bail!(
+            "--set `{assignment}`: the key must name a section and a field, for example runner.seed=3"
+        );
     }
     let mut cur = table;
     for p in &parts[..parts.len() - 1] {
@@ -71,7 +94,8 @@ pub fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<()> {
 impl TrainConfig {
     /// Parses `text` (from `origin`, for messages), applies `overrides`, validates.
     pub fn from_toml(text: &str, origin: &str, overrides: &[String]) -> Result<Self> {
-        let mut table: toml::Table = toml::from_str(text).with_context(|| format!("{origin} is not valid TOML"))?;
+        let mut table: toml::Table =
+            toml::from_str(text).with_context(|| format!("{origin} is not valid TOML"))?;
         for o in overrides {
             apply_override(&mut table, o)?;
         }
@@ -85,15 +109,19 @@ impl TrainConfig {
                     format!("invalid config after --set {}", overrides.join(" --set "))
                 }
             })?;
-        cfg.validate().with_context(|| format!("{origin}: invalid value"))?;
+        cfg.validate()
+            .with_context(|| format!("{origin}: invalid value"))?;
         Ok(cfg)
     }
 
     pub fn load(preset: Option<&str>, file: Option<&Path>, overrides: &[String]) -> Result<Self> {
         match (preset, file) {
-            (Some(p), None) => Self::from_toml(preset_text(p)?, &format!("preset `{p}`"), overrides),
+            (Some(p), None) => {
+                Self::from_toml(preset_text(p)?, &format!("preset `{p}`"), overrides)
+            }
             (None, Some(f)) => {
-                let text = std::fs::read_to_string(f).with_context(|| format!("cannot read config {}", f.display()))?;
+                let text = std::fs::read_to_string(f)
+                    .with_context(|| format!("cannot read config {}", f.display()))?;
                 Self::from_toml(&text, &f.display().to_string(), overrides)
             }
             (Some(_), Some(_)) => bail!("give either --preset or --config, not both"),
@@ -142,26 +170,50 @@ mod tests {
         let c = TrainConfig::load(
             Some("pendulum-ppo"),
             None,
-            &["algorithm.learning_rate=3e-4".into(), "runner.seed=7".into(), "model.activation=\"tanh\"".into()],
+            &[
+                "algorithm.learning_rate=3e-4".into(),
+                "runner.seed=7".into(),
+                "model.activation=\"tanh\"".into(),
+            ],
         )
         .unwrap();
         assert_eq!(c.algorithm.learning_rate, 3e-4);
         assert_eq!(c.runner.seed, 7);
-        let e = TrainConfig::load(Some("pendulum-ppo"), None, &["algorithm.learning_rat=1".into()]).unwrap_err();
+        let e = TrainConfig::load(
+            Some("pendulum-ppo"),
+            None,
+            &["algorithm.learning_rat=1".into()],
+        )
+        .unwrap_err();
         let msg = format!("{e:#}");
         assert!(msg.contains("learning_rat"), "{msg}");
-        let e = TrainConfig::load(Some("pendulum-ppo"), None, &["task.num_env=3".into()]).unwrap_err();
+        let e =
+            TrainConfig::load(Some("pendulum-ppo"), None, &["task.num_env=3".into()]).unwrap_err();
         assert!(format!("{e:#}").contains("num_env"), "{e:#}");
     }
 
     #[test]
     fn wrong_types_and_ranges_fail_naming_the_key() {
-        let e = TrainConfig::load(Some("pendulum-ppo"), None, &["algorithm.gamma=\"high\"".into()]).unwrap_err();
+        let e = TrainConfig::load(
+            Some("pendulum-ppo"),
+            None,
+            &["algorithm.gamma=\"high\"".into()],
+        )
+        .unwrap_err();
         assert!(format!("{e:#}").contains("gamma"), "{e:#}");
-        let e = TrainConfig::load(Some("pendulum-ppo"), None, &["algorithm.gamma=1.5".into()]).unwrap_err();
+        let e = TrainConfig::load(Some("pendulum-ppo"), None, &["algorithm.gamma=1.5".into()])
+            .unwrap_err();
         let msg = format!("{e:#}");
-        assert!(msg.contains("algorithm.gamma") && msg.contains("[0, 1]"), "{msg}");
-        let e = TrainConfig::load(Some("pendulum-ppo"), None, &["algorithm.schedule=\"cosine\"".into()]).unwrap_err();
+        assert!(
+            msg.contains("algorithm.gamma") && msg.contains("[0, 1]"),
+            "{msg}"
+        );
+        let e = TrainConfig::load(
+            Some("pendulum-ppo"),
+            None,
+            &["algorithm.schedule=\"cosine\"".into()],
+        )
+        .unwrap_err();
         let msg = format!("{e:#}");
         assert!(msg.contains("cosine") && msg.contains("adaptive"), "{msg}");
         let e = TrainConfig::load(Some("nope"), None, &[]).unwrap_err();

@@ -3,17 +3,17 @@
 //! The binary only wires the crates together: the learning core
 //! (`randpol-core`) and the tasks (`randpol-pendulum`, ...).
 
-mod bench;
-mod config;
-mod tasks;
-mod train;
-
 use anyhow::Result;
 use clap::{Parser, Subcommand};
+use randpol::{bench, config, group_thousands, train};
 use std::path::PathBuf;
 
 #[derive(Parser)]
-#[command(name = "randpol", version, about = "Randomized policy learning (RANDPOL) and PPO for legged locomotion")]
+#[command(
+    name = "randpol",
+    version,
+    about = "Randomized policy learning (RANDPOL) and PPO for legged locomotion"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -43,7 +43,11 @@ fn main() {
     let cli = Cli::parse();
     let result: Result<()> = match cli.command {
         Command::Train(args) => train::run(args),
-        Command::Params { preset, config, overrides } => params(preset.as_deref(), config.as_deref(), &overrides),
+        Command::Params {
+            preset,
+            config,
+            overrides,
+        } => params(preset.as_deref(), config.as_deref(), &overrides),
         Command::Bench { what } => bench::run(what),
     };
     if let Err(e) = result {
@@ -52,30 +56,32 @@ fn main() {
     }
 }
 
-fn params(preset: Option<&str>, file: Option<&std::path::Path>, overrides: &[String]) -> Result<()> {
+fn params(
+    preset: Option<&str>,
+    file: Option<&std::path::Path>,
+    overrides: &[String],
+) -> Result<()> {
     let cfg = config::TrainConfig::load(preset, file, overrides)?;
     let spec = cfg.task.spec();
     let critic_in = match cfg.model.critic_obs {
         randpol_core::config::CriticObs::Policy => spec.obs_dim,
         randpol_core::config::CriticObs::Privileged => spec.critic_obs_dim,
     };
-    let (trainable, total) =
-        randpol_core::algo::model::parameter_counts(cfg.algorithm.kind, &cfg.model, spec.obs_dim, critic_in, spec.action_dim);
-    let name = preset.map(str::to_string).unwrap_or_else(|| file.unwrap().display().to_string());
-    println!("{name} ({:?}, obs {} / critic {} / actions {})", cfg.algorithm.kind, spec.obs_dim, critic_in, spec.action_dim);
+    let (trainable, total) = randpol_core::algo::model::parameter_counts(
+        cfg.algorithm.kind,
+        &cfg.model,
+        spec.obs_dim,
+        critic_in,
+        spec.action_dim,
+    );
+    let name = preset
+        .map(str::to_string)
+        .unwrap_or_else(|| file.unwrap().display().to_string());
+    println!(
+        "{name} ({:?}, obs {} / critic {} / actions {})",
+        cfg.algorithm.kind, spec.obs_dim, critic_in, spec.action_dim
+    );
     println!("trainable parameters: {}", group_thousands(trainable));
     println!("total parameters:     {}", group_thousands(total));
     Ok(())
-}
-
-pub fn group_thousands(n: usize) -> String {
-    let s = n.to_string();
-    let mut out = String::new();
-    for (i, c) in s.chars().enumerate() {
-        if i > 0 && (s.len() - i) % 3 == 0 {
-            out.push(',');
-        }
-        out.push(c);
-    }
-    out
 }

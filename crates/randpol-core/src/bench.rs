@@ -40,7 +40,11 @@ pub fn bench_learning_phase(
     algo.validate("algorithm").map_err(|e| e.to_string())?;
     let t_steps = algo.num_steps_per_env;
     let samples = num_envs * t_steps;
-    let critic_in = if model_cfg.critic_obs == CriticObs::Policy { obs_dim } else { critic_obs_dim };
+    let critic_in = if model_cfg.critic_obs == CriticObs::Policy {
+        obs_dim
+    } else {
+        critic_obs_dim
+    };
     let shape = ModelShape {
         obs_dim,
         critic_in_dim: critic_in,
@@ -50,7 +54,14 @@ pub fn bench_learning_phase(
         minibatch: samples / algo.num_mini_batches,
     };
     let mut model = build_model(algo.kind, model_cfg, shape, seed);
-    let mut st = RolloutStorage::new(num_envs, t_steps, obs_dim, critic_in, action_dim, model.needs_stored_observations());
+    let mut st = RolloutStorage::new(
+        num_envs,
+        t_steps,
+        obs_dim,
+        critic_in,
+        action_dim,
+        model.needs_stored_observations(),
+    );
     let mut update = PpoUpdate::new(algo, model.layout().total, seed);
     let mut rng = stream(seed, Stream::Env);
     let mut obs = vec![0.0f32; num_envs * obs_dim];
@@ -71,12 +82,18 @@ pub fn bench_learning_phase(
             let base = t * num_envs;
             if !st.obs.is_empty() {
                 st.obs[base * obs_dim..(base + num_envs) * obs_dim].copy_from_slice(&obs);
-                st.critic_obs[base * critic_in..(base + num_envs) * critic_in].copy_from_slice(&cobs);
+                st.critic_obs[base * critic_in..(base + num_envs) * critic_in]
+                    .copy_from_slice(&cobs);
             }
             for e in 0..num_envs {
                 let s = base + e;
                 let (a0, a1) = (s * action_dim, (s + 1) * action_dim);
-                st.log_probs[s] = DiagGaussian::sample(&mut rng, &mu[e * action_dim..(e + 1) * action_dim], &std, &mut st.actions[a0..a1]);
+                st.log_probs[s] = DiagGaussian::sample(
+                    &mut rng,
+                    &mu[e * action_dim..(e + 1) * action_dim],
+                    &std,
+                    &mut st.actions[a0..a1],
+                );
                 st.mu[a0..a1].copy_from_slice(&mu[e * action_dim..(e + 1) * action_dim]);
                 st.sigma[a0..a1].copy_from_slice(&std);
                 st.values[s] = values[e];

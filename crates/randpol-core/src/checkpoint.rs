@@ -57,9 +57,15 @@ fn f64_bytes(x: &[f64]) -> Vec<u8> {
 
 /// Writes `bytes` to `path` through a temporary file and a rename.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
     std::fs::create_dir_all(dir)?;
-    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("checkpoint");
+    let name = path
+        .file_name()
+        .and_then(|n| n.to_str())
+        .unwrap_or("checkpoint");
     let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
     {
         let mut f = std::fs::File::create(&tmp)?;
@@ -74,24 +80,61 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
 }
 
 /// Saves the whole runner state and `config_toml` (the resolved config) to `path`.
-pub fn save(path: &Path, runner: &OnPolicyRunner, config_toml: &str) -> Result<(), CheckpointError> {
+pub fn save(
+    path: &Path,
+    runner: &OnPolicyRunner,
+    config_toml: &str,
+) -> Result<(), CheckpointError> {
     let mut owned: Vec<(String, Dtype, Vec<usize>, Vec<u8>)> = Vec::new();
     let model = runner.model();
     let params = model.params();
     for e in &model.layout().entries {
         let r = e.range();
-        owned.push((format!("param/{}", e.name), Dtype::F32, e.shape.clone(), f32_bytes(&params[r.clone()])));
-        owned.push((format!("adam_m/{}", e.name), Dtype::F32, e.shape.clone(), f32_bytes(&runner.update.adam.m[r.clone()])));
-        owned.push((format!("adam_v/{}", e.name), Dtype::F32, e.shape.clone(), f32_bytes(&runner.update.adam.v[r])));
+        owned.push((
+            format!("param/{}", e.name),
+            Dtype::F32,
+            e.shape.clone(),
+            f32_bytes(&params[r.clone()]),
+        ));
+        owned.push((
+            format!("adam_m/{}", e.name),
+            Dtype::F32,
+            e.shape.clone(),
+            f32_bytes(&runner.update.adam.m[r.clone()]),
+        ));
+        owned.push((
+            format!("adam_v/{}", e.name),
+            Dtype::F32,
+            e.shape.clone(),
+            f32_bytes(&runner.update.adam.v[r]),
+        ));
     }
     let frozen = model.frozen();
     for e in &model.frozen_layout().entries {
-        owned.push((format!("frozen/{}", e.name), Dtype::F32, e.shape.clone(), f32_bytes(&frozen[e.range()])));
+        owned.push((
+            format!("frozen/{}", e.name),
+            Dtype::F32,
+            e.shape.clone(),
+            f32_bytes(&frozen[e.range()]),
+        ));
     }
-    for (prefix, norm) in [("obs_normalizer", &runner.obs_normalizer), ("critic_normalizer", &runner.critic_normalizer)] {
+    for (prefix, norm) in [
+        ("obs_normalizer", &runner.obs_normalizer),
+        ("critic_normalizer", &runner.critic_normalizer),
+    ] {
         if let Some(n) = norm {
-            owned.push((format!("{prefix}.mean"), Dtype::F64, vec![n.dim()], f64_bytes(&n.mean)));
-            owned.push((format!("{prefix}.var"), Dtype::F64, vec![n.dim()], f64_bytes(&n.var)));
+            owned.push((
+                format!("{prefix}.mean"),
+                Dtype::F64,
+                vec![n.dim()],
+                f64_bytes(&n.mean),
+            ));
+            owned.push((
+                format!("{prefix}.var"),
+                Dtype::F64,
+                vec![n.dim()],
+                f64_bytes(&n.var),
+            ));
         }
     }
     let state = RunState {
@@ -112,19 +155,29 @@ pub fn save(path: &Path, runner: &OnPolicyRunner, config_toml: &str) -> Result<(
     meta.insert("config".to_string(), config_toml.to_string());
     meta.insert(
         "state".to_string(),
-        serde_json::to_string(&state).map_err(|e| err(path, format!("cannot encode the run state: {e}")))?,
+        serde_json::to_string(&state)
+            .map_err(|e| err(path, format!("cannot encode the run state: {e}")))?,
     );
     let views: Vec<(String, TensorView)> = owned
         .iter()
-        .map(|(n, d, s, b)| (n.clone(), TensorView::new(*d, s.clone(), b).expect("sizes match by construction")))
+        .map(|(n, d, s, b)| {
+            (
+                n.clone(),
+                TensorView::new(*d, s.clone(), b).expect("sizes match by construction"),
+            )
+        })
         .collect();
-    let bytes = safetensors::serialize(views, Some(meta)).map_err(|e| err(path, format!("cannot serialize: {e}")))?;
+    let bytes = safetensors::serialize(views, Some(meta))
+        .map_err(|e| err(path, format!("cannot serialize: {e}")))?;
     write_atomic(path, &bytes).map_err(|e| err(path, format!("cannot write: {e}")))
 }
 
 fn parse(path: &Path, bytes: &[u8]) -> Result<(HashMap<String, String>, usize), CheckpointError> {
     let (n, meta) = SafeTensors::read_metadata(bytes).map_err(|e| {
-        err(path, format!("is not a readable safetensors file ({e:?}); it may be truncated or corrupt"))
+        err(
+            path,
+            format!("is not a readable safetensors file ({e:?}); it may be truncated or corrupt"),
+        )
     })?;
     let m = meta
         .metadata()
@@ -132,8 +185,14 @@ fn parse(path: &Path, bytes: &[u8]) -> Result<(HashMap<String, String>, usize), 
         .ok_or_else(|| err(path, "has no randpol metadata (not a randpol checkpoint)"))?;
     match m.get("randpol.format") {
         Some(v) if v == FORMAT_VERSION => Ok((m, n)),
-        Some(v) => Err(err(path, format!("has format version {v}; this randpol reads version {FORMAT_VERSION}"))),
-        None => Err(err(path, "has no randpol.format entry (not a randpol checkpoint)")),
+        Some(v) => Err(err(
+            path,
+            format!("has format version {v}; this randpol reads version {FORMAT_VERSION}"),
+        )),
+        None => Err(err(
+            path,
+            "has no randpol.format entry (not a randpol checkpoint)",
+        )),
     }
 }
 
@@ -141,7 +200,9 @@ fn parse(path: &Path, bytes: &[u8]) -> Result<(HashMap<String, String>, usize), 
 pub fn read_config(path: &Path) -> Result<String, CheckpointError> {
     let bytes = std::fs::read(path).map_err(|e| err(path, format!("cannot read: {e}")))?;
     let (m, _) = parse(path, &bytes)?;
-    m.get("config").cloned().ok_or_else(|| err(path, "has no config entry"))
+    m.get("config")
+        .cloned()
+        .ok_or_else(|| err(path, "has no config entry"))
 }
 
 /// Checks the file completely without applying it (header, every tensor's
@@ -151,13 +212,27 @@ pub fn verify(path: &Path) -> Result<(), CheckpointError> {
     let (m, _) = parse(path, &bytes)?;
     SafeTensors::deserialize(&bytes)
         .map_err(|e| err(path, format!("tensor data is truncated or corrupt ({e:?})")))?;
-    let s = m.get("state").ok_or_else(|| err(path, "has no state entry"))?;
-    serde_json::from_str::<RunState>(s).map_err(|e| err(path, format!("run state is unreadable: {e}")))?;
+    let s = m
+        .get("state")
+        .ok_or_else(|| err(path, "has no state entry"))?;
+    serde_json::from_str::<RunState>(s)
+        .map_err(|e| err(path, format!("run state is unreadable: {e}")))?;
     Ok(())
 }
 
-fn read_f32(path: &Path, st: &SafeTensors, name: &str, shape: &[usize], out: &mut [f32]) -> Result<(), CheckpointError> {
-    let t = st.tensor(name).map_err(|_| err(path, format!("has no tensor `{name}` (was it written by another model?)")))?;
+fn read_f32(
+    path: &Path,
+    st: &SafeTensors,
+    name: &str,
+    shape: &[usize],
+    out: &mut [f32],
+) -> Result<(), CheckpointError> {
+    let t = st.tensor(name).map_err(|_| {
+        err(
+            path,
+            format!("has no tensor `{name}` (was it written by another model?)"),
+        )
+    })?;
     if t.shape() != shape || t.dtype() != Dtype::F32 {
         return Err(err(
             path,
@@ -175,12 +250,23 @@ fn read_f32(path: &Path, st: &SafeTensors, name: &str, shape: &[usize], out: &mu
     Ok(())
 }
 
-fn read_f64(path: &Path, st: &SafeTensors, name: &str, dim: usize, out: &mut [f64]) -> Result<(), CheckpointError> {
-    let t = st.tensor(name).map_err(|_| err(path, format!("has no tensor `{name}`")))?;
+fn read_f64(
+    path: &Path,
+    st: &SafeTensors,
+    name: &str,
+    dim: usize,
+    out: &mut [f64],
+) -> Result<(), CheckpointError> {
+    let t = st
+        .tensor(name)
+        .map_err(|_| err(path, format!("has no tensor `{name}`")))?;
     if t.shape() != [dim] || t.dtype() != Dtype::F64 {
         return Err(err(
             path,
-            format!("tensor `{name}` has shape {:?} but this model expects [{dim}] (F64)", t.shape()),
+            format!(
+                "tensor `{name}` has shape {:?} but this model expects [{dim}] (F64)",
+                t.shape()
+            ),
         ));
     }
     for (o, c) in out.iter_mut().zip(t.data().chunks_exact(8)) {
@@ -196,8 +282,11 @@ pub fn load(path: &Path, runner: &mut OnPolicyRunner) -> Result<(), CheckpointEr
     let (m, _) = parse(path, &bytes)?;
     let st = SafeTensors::deserialize(&bytes)
         .map_err(|e| err(path, format!("tensor data is truncated or corrupt ({e:?})")))?;
-    let state: RunState = serde_json::from_str(m.get("state").ok_or_else(|| err(path, "has no state entry"))?)
-        .map_err(|e| err(path, format!("run state is unreadable: {e}")))?;
+    let state: RunState = serde_json::from_str(
+        m.get("state")
+            .ok_or_else(|| err(path, "has no state entry"))?,
+    )
+    .map_err(|e| err(path, format!("run state is unreadable: {e}")))?;
 
     let layout = runner.model.layout().clone();
     let frozen_layout = runner.model.frozen_layout().clone();
@@ -206,18 +295,50 @@ pub fn load(path: &Path, runner: &mut OnPolicyRunner) -> Result<(), CheckpointEr
     let mut adam_v = vec![0.0f32; layout.total];
     for e in &layout.entries {
         let r = e.range();
-        read_f32(path, &st, &format!("param/{}", e.name), &e.shape, &mut params[r.clone()])?;
-        read_f32(path, &st, &format!("adam_m/{}", e.name), &e.shape, &mut adam_m[r.clone()])?;
-        read_f32(path, &st, &format!("adam_v/{}", e.name), &e.shape, &mut adam_v[r])?;
+        read_f32(
+            path,
+            &st,
+            &format!("param/{}", e.name),
+            &e.shape,
+            &mut params[r.clone()],
+        )?;
+        read_f32(
+            path,
+            &st,
+            &format!("adam_m/{}", e.name),
+            &e.shape,
+            &mut adam_m[r.clone()],
+        )?;
+        read_f32(
+            path,
+            &st,
+            &format!("adam_v/{}", e.name),
+            &e.shape,
+            &mut adam_v[r],
+        )?;
     }
     let mut frozen = vec![0.0f32; frozen_layout.total];
     for e in &frozen_layout.entries {
-        read_f32(path, &st, &format!("frozen/{}", e.name), &e.shape, &mut frozen[e.range()])?;
+        read_f32(
+            path,
+            &st,
+            &format!("frozen/{}", e.name),
+            &e.shape,
+            &mut frozen[e.range()],
+        )?;
     }
     let mut norms = Vec::new();
     for (prefix, norm, count) in [
-        ("obs_normalizer", &runner.obs_normalizer, state.obs_normalizer_count),
-        ("critic_normalizer", &runner.critic_normalizer, state.critic_normalizer_count),
+        (
+            "obs_normalizer",
+            &runner.obs_normalizer,
+            state.obs_normalizer_count,
+        ),
+        (
+            "critic_normalizer",
+            &runner.critic_normalizer,
+            state.critic_normalizer_count,
+        ),
     ] {
         if let Some(n) = norm {
             let mut n = n.clone();
@@ -242,7 +363,10 @@ pub fn load(path: &Path, runner: &mut OnPolicyRunner) -> Result<(), CheckpointEr
         ));
     }
     if state.reward_normalizer.is_some() != runner.reward_normalizer.is_some() {
-        return Err(err(path, "reward normalization setting differs from this config"));
+        return Err(err(
+            path,
+            "reward normalization setting differs from this config",
+        ));
     }
     // Validate the env state on a scratch copy? Envs restore all-or-nothing themselves.
     runner

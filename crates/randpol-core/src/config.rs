@@ -127,7 +127,12 @@ pub struct ConfigError {
     pub allowed: String,
 }
 
-fn check(ok: bool, key: &str, value: impl std::fmt::Display, allowed: &str) -> Result<(), ConfigError> {
+fn check(
+    ok: bool,
+    key: &str,
+    value: impl std::fmt::Display,
+    allowed: &str,
+) -> Result<(), ConfigError> {
     if ok {
         Ok(())
     } else {
@@ -142,23 +147,78 @@ fn check(ok: bool, key: &str, value: impl std::fmt::Display, allowed: &str) -> R
 impl AlgorithmConfig {
     pub fn validate(&self, prefix: &str) -> Result<(), ConfigError> {
         let k = |name: &str| format!("{prefix}.{name}");
-        check(self.num_steps_per_env >= 1, &k("num_steps_per_env"), self.num_steps_per_env, "an integer >= 1")?;
-        check(self.num_learning_epochs >= 1, &k("num_learning_epochs"), self.num_learning_epochs, "an integer >= 1")?;
-        check(self.num_mini_batches >= 1, &k("num_mini_batches"), self.num_mini_batches, "an integer >= 1")?;
-        check((0.0..=1.0).contains(&self.gamma), &k("gamma"), self.gamma, "a number in [0, 1]")?;
-        check((0.0..=1.0).contains(&self.lam), &k("lam"), self.lam, "a number in [0, 1]")?;
+        check(
+            self.num_steps_per_env >= 1,
+            &k("num_steps_per_env"),
+            self.num_steps_per_env,
+            "an integer >= 1",
+        )?;
+        check(
+            self.num_learning_epochs >= 1,
+            &k("num_learning_epochs"),
+            self.num_learning_epochs,
+            "an integer >= 1",
+        )?;
+        check(
+            self.num_mini_batches >= 1,
+            &k("num_mini_batches"),
+            self.num_mini_batches,
+            "an integer >= 1",
+        )?;
+        check(
+            (0.0..=1.0).contains(&self.gamma),
+            &k("gamma"),
+            self.gamma,
+            "a number in [0, 1]",
+        )?;
+        check(
+            (0.0..=1.0).contains(&self.lam),
+            &k("lam"),
+            self.lam,
+            "a number in [0, 1]",
+        )?;
         check(
             self.learning_rate > 0.0 && self.learning_rate < 1.0,
             &k("learning_rate"),
             self.learning_rate,
             "a number in (0, 1)",
         )?;
-        check(self.desired_kl > 0.0, &k("desired_kl"), self.desired_kl, "a number > 0")?;
-        check(self.clip_param > 0.0, &k("clip_param"), self.clip_param, "a number > 0")?;
-        check(self.entropy_coef >= 0.0, &k("entropy_coef"), self.entropy_coef, "a number >= 0")?;
-        check(self.value_loss_coef >= 0.0, &k("value_loss_coef"), self.value_loss_coef, "a number >= 0")?;
-        check(self.max_grad_norm > 0.0, &k("max_grad_norm"), self.max_grad_norm, "a number > 0")?;
-        check(self.ridge_lambda >= 0.0, &k("ridge_lambda"), self.ridge_lambda, "a number >= 0")?;
+        check(
+            self.desired_kl > 0.0,
+            &k("desired_kl"),
+            self.desired_kl,
+            "a number > 0",
+        )?;
+        check(
+            self.clip_param > 0.0,
+            &k("clip_param"),
+            self.clip_param,
+            "a number > 0",
+        )?;
+        check(
+            self.entropy_coef >= 0.0,
+            &k("entropy_coef"),
+            self.entropy_coef,
+            "a number >= 0",
+        )?;
+        check(
+            self.value_loss_coef >= 0.0,
+            &k("value_loss_coef"),
+            self.value_loss_coef,
+            "a number >= 0",
+        )?;
+        check(
+            self.max_grad_norm > 0.0,
+            &k("max_grad_norm"),
+            self.max_grad_norm,
+            "a number > 0",
+        )?;
+        check(
+            self.ridge_lambda >= 0.0,
+            &k("ridge_lambda"),
+            self.ridge_lambda,
+            "a number >= 0",
+        )?;
         check(
             !(self.kind == AlgorithmKind::Ppo && self.critic_fit == CriticFit::Ridge),
             &k("critic_fit"),
@@ -185,7 +245,12 @@ impl ModelConfig {
             format!("{:?}", self.critic_hidden),
             "a list of positive widths (RANDPOL needs at least one frozen layer)",
         )?;
-        check(self.init_std > 0.0, &k("init_std"), self.init_std, "a number > 0")?;
+        check(
+            self.init_std > 0.0,
+            &k("init_std"),
+            self.init_std,
+            "a number > 0",
+        )?;
         check(
             self.feature_init_scale > 0.0,
             &k("feature_init_scale"),

@@ -17,6 +17,10 @@
 //! - [`checkpoint`]: atomic safetensors checkpoints.
 //! - [`config`]: serde configs that reject unknown keys.
 
+// Numerical kernels walk several parallel SoA arrays with one index; an
+// index loop says that more plainly than zipped iterators.
+#![allow(clippy::needless_range_loop, clippy::too_many_arguments)]
+
 pub mod algo;
 pub mod bench;
 pub mod checkpoint;

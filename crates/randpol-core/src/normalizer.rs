@@ -75,7 +75,11 @@ impl EmpiricalNormalizer {
     fn cache(&mut self) -> &(Vec<f32>, Vec<f32>) {
         if self.cache.is_none() {
             let mean = self.mean.iter().map(|&m| m as f32).collect();
-            let inv = self.var.iter().map(|&v| (1.0 / (v.sqrt() + self.eps)) as f32).collect();
+            let inv = self
+                .var
+                .iter()
+                .map(|&v| (1.0 / (v.sqrt() + self.eps)) as f32)
+                .collect();
             self.cache = Some((mean, inv));
         }
         self.cache.as_ref().unwrap()
@@ -122,7 +126,11 @@ impl RewardNormalizer {
     pub fn normalize_in_place(&mut self, rewards: &mut [f32]) {
         self.scratch.clear();
         for (d, &r) in self.discounted.iter_mut().zip(rewards.iter()) {
-            *d = if self.started { *d * self.gamma + r as f64 } else { r as f64 };
+            *d = if self.started {
+                *d * self.gamma + r as f64
+            } else {
+                r as f64
+            };
             self.scratch.push(*d as f32);
         }
         self.started = true;
@@ -145,7 +153,11 @@ mod tests {
     fn running_statistics_match_a_two_pass_computation() {
         let dim = 3;
         let batches: Vec<Vec<f32>> = (0..5)
-            .map(|b| (0..(4 + b) * dim).map(|i| ((i * 31 + b * 7) % 23) as f32 * 0.37 - 3.0 + b as f32).collect())
+            .map(|b| {
+                (0..(4 + b) * dim)
+                    .map(|i| ((i * 31 + b * 7) % 23) as f32 * 0.37 - 3.0 + b as f32)
+                    .collect()
+            })
             .collect();
         let mut norm = EmpiricalNormalizer::new(dim);
         let mut all: Vec<f32> = Vec::new();
@@ -157,7 +169,10 @@ mod tests {
         assert_eq!(norm.count, rows as u64);
         for j in 0..dim {
             let mean: f64 = (0..rows).map(|r| all[r * dim + j] as f64).sum::<f64>() / rows as f64;
-            let var: f64 = (0..rows).map(|r| (all[r * dim + j] as f64 - mean).powi(2)).sum::<f64>() / rows as f64;
+            let var: f64 = (0..rows)
+                .map(|r| (all[r * dim + j] as f64 - mean).powi(2))
+                .sum::<f64>()
+                / rows as f64;
             assert!((norm.mean[j] - mean).abs() < 1e-9, "mean {j}");
             assert!((norm.var[j] - var).abs() < 1e-9, "var {j}");
         }

@@ -29,7 +29,13 @@ impl Adam {
     /// One step over `params[range]` with `grads[range]`.
     ///
     /// Matches `torch.optim.Adam` (non-fused): `p -= lr / bc1 * m / (sqrt(v) / sqrt(bc2) + eps)`.
-    pub fn step(&mut self, params: &mut [f32], grads: &[f32], lr: f64, range: std::ops::Range<usize>) {
+    pub fn step(
+        &mut self,
+        params: &mut [f32],
+        grads: &[f32],
+        lr: f64,
+        range: std::ops::Range<usize>,
+    ) {
         self.t += 1;
         let t = self.t as i32;
         let bc1 = 1.0 - self.beta1.powi(t);
@@ -52,7 +58,11 @@ impl Adam {
 /// `torch.nn.utils.clip_grad_norm_` does (coefficient `max_norm / (norm + 1e-6)`,
 /// applied only when below 1). Returns the norm before clipping.
 pub fn clip_grad_norm(grads: &mut [f32], max_norm: f64) -> f64 {
-    let norm = grads.iter().map(|&g| (g as f64) * (g as f64)).sum::<f64>().sqrt();
+    let norm = grads
+        .iter()
+        .map(|&g| (g as f64) * (g as f64))
+        .sum::<f64>()
+        .sqrt();
     let coef = max_norm / (norm + 1e-6);
     if coef < 1.0 {
         let c = coef as f32;

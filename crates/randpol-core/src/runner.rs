@@ -84,11 +84,13 @@ impl EpisodeStats {
     }
 
     pub fn mean_return(&self) -> Option<f64> {
-        (!self.returns.is_empty()).then(|| self.returns.iter().sum::<f64>() / self.returns.len() as f64)
+        (!self.returns.is_empty())
+            .then(|| self.returns.iter().sum::<f64>() / self.returns.len() as f64)
     }
 
     pub fn mean_length(&self) -> Option<f64> {
-        (!self.lengths.is_empty()).then(|| self.lengths.iter().sum::<f64>() / self.lengths.len() as f64)
+        (!self.lengths.is_empty())
+            .then(|| self.lengths.iter().sum::<f64>() / self.lengths.len() as f64)
     }
 }
 
@@ -115,7 +117,10 @@ impl IterationLog {
             ("Loss/learning_rate".to_string(), self.update.learning_rate),
             ("Policy/mean_std".to_string(), self.update.mean_std),
             ("Policy/kl".to_string(), self.update.kl),
-            ("Policy/clip_fraction".to_string(), self.update.clip_fraction),
+            (
+                "Policy/clip_fraction".to_string(),
+                self.update.clip_fraction,
+            ),
             ("Perf/collection_time".to_string(), self.collection_time),
             ("Perf/learning_time".to_string(), self.learning_time),
             (
@@ -171,12 +176,18 @@ impl OnPolicyRunner {
         mut env: Box<dyn VecEnv>,
     ) -> Result<Self, String> {
         algo_cfg.validate("algorithm").map_err(|e| e.to_string())?;
-        model_cfg.validate("model", algo_cfg.kind).map_err(|e| e.to_string())?;
+        model_cfg
+            .validate("model", algo_cfg.kind)
+            .map_err(|e| e.to_string())?;
         let spec = env.spec();
         let n = spec.num_envs;
         let t = algo_cfg.num_steps_per_env;
         let critic_reads_policy_obs = model_cfg.critic_obs == CriticObs::Policy;
-        let critic_in_dim = if critic_reads_policy_obs { spec.obs_dim } else { spec.critic_obs_dim };
+        let critic_in_dim = if critic_reads_policy_obs {
+            spec.obs_dim
+        } else {
+            spec.critic_obs_dim
+        };
         let samples = n * t;
         let minibatch = samples / algo_cfg.num_mini_batches;
         if minibatch == 0 {
@@ -206,10 +217,14 @@ impl OnPolicyRunner {
         let update = PpoUpdate::new(&algo_cfg, model.layout().total, seed);
         env.reset(env_seed(seed), runner_cfg.random_episode_length);
         let mut runner = Self {
-            obs_normalizer: algo_cfg.obs_normalization.then(|| EmpiricalNormalizer::new(spec.obs_dim)),
+            obs_normalizer: algo_cfg
+                .obs_normalization
+                .then(|| EmpiricalNormalizer::new(spec.obs_dim)),
             critic_normalizer: (algo_cfg.obs_normalization && !critic_reads_policy_obs)
                 .then(|| EmpiricalNormalizer::new(spec.critic_obs_dim)),
-            reward_normalizer: algo_cfg.reward_normalization.then(|| RewardNormalizer::new(n, algo_cfg.gamma)),
+            reward_normalizer: algo_cfg
+                .reward_normalization
+                .then(|| RewardNormalizer::new(n, algo_cfg.gamma)),
             action_rng: stream(seed, Stream::ActionNoise),
             episodes: EpisodeStats::new(n),
             iteration: 0,
@@ -282,8 +297,14 @@ impl OnPolicyRunner {
         let gamma = self.algo_cfg.gamma as f32;
         self.model.effective_std(&mut self.std);
         for t in 0..self.storage.num_steps {
-            self.model
-                .act(&self.obs_n, &self.critic_n, n, &mut self.mu, &mut self.values, Some(t));
+            self.model.act(
+                &self.obs_n,
+                &self.critic_n,
+                n,
+                &mut self.mu,
+                &mut self.values,
+                Some(t),
+            );
             let base = t * n;
             for e in 0..n {
                 let s = base + e;
@@ -323,10 +344,12 @@ impl OnPolicyRunner {
                     self.iteration
                 ));
             }
-            self.episodes.record(&buf.rewards, &buf.terminated, &buf.truncated);
+            self.episodes
+                .record(&buf.rewards, &buf.terminated, &buf.truncated);
             self.rewards.copy_from_slice(&buf.rewards);
             for e in 0..n {
-                self.storage.dones[base + e] = (buf.terminated[e] != 0 || buf.truncated[e] != 0) as u8;
+                self.storage.dones[base + e] =
+                    (buf.terminated[e] != 0 || buf.truncated[e] != 0) as u8;
             }
             let truncated: &[u8] = &buf.truncated;
             if let Some(rn) = &mut self.reward_normalizer {
@@ -347,8 +370,11 @@ impl OnPolicyRunner {
     pub fn learn(&mut self) -> Result<UpdateStats, String> {
         let n = self.env.spec().num_envs;
         self.model.values(&self.critic_n, n, &mut self.values);
-        self.storage
-            .compute_returns(&self.values, self.algo_cfg.gamma as f32, self.algo_cfg.lam as f32);
+        self.storage.compute_returns(
+            &self.values,
+            self.algo_cfg.gamma as f32,
+            self.algo_cfg.lam as f32,
+        );
         self.update.update(self.model.as_mut(), &mut self.storage)
     }
 

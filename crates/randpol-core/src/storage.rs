@@ -39,7 +39,13 @@ impl RolloutStorage {
         keep_observations: bool,
     ) -> Self {
         let s = num_envs * num_steps;
-        let keep = |d: usize| if keep_observations { vec![0.0; s * d] } else { Vec::new() };
+        let keep = |d: usize| {
+            if keep_observations {
+                vec![0.0; s * d]
+            } else {
+                Vec::new()
+            }
+        };
         Self {
             num_envs,
             num_steps,
@@ -75,7 +81,11 @@ impl RolloutStorage {
             let mut adv = 0.0f32;
             for t in (0..t_max).rev() {
                 let s = t * n + e;
-                let next_v = if t + 1 == t_max { last_values[e] } else { self.values[s + n] };
+                let next_v = if t + 1 == t_max {
+                    last_values[e]
+                } else {
+                    self.values[s + n]
+                };
                 let nonterm = 1.0 - self.dones[s] as f32;
                 let delta = self.rewards[s] + nonterm * gamma * next_v - self.values[s];
                 adv = delta + nonterm * gamma * lam * adv;
@@ -94,7 +104,12 @@ impl RolloutStorage {
             return;
         }
         let mean = self.advantages.iter().map(|&a| a as f64).sum::<f64>() / n as f64;
-        let var = self.advantages.iter().map(|&a| (a as f64 - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
+        let var = self
+            .advantages
+            .iter()
+            .map(|&a| (a as f64 - mean).powi(2))
+            .sum::<f64>()
+            / (n - 1) as f64;
         let inv = 1.0 / (var.sqrt() + 1e-8);
         for a in &mut self.advantages {
             *a = ((*a as f64 - mean) * inv) as f32;
@@ -107,7 +122,11 @@ impl RolloutStorage {
 /// has already auto-reset and the true final state is gone.
 #[inline]
 pub fn bootstrap_time_out(reward: f32, value_before_step: f32, truncated: bool, gamma: f32) -> f32 {
-    if truncated { reward + gamma * value_before_step } else { reward }
+    if truncated {
+        reward + gamma * value_before_step
+    } else {
+        reward
+    }
 }
 
 #[cfg(test)]
@@ -132,7 +151,11 @@ mod tests {
         // delta0 = 1 + 0.9*1 - 0.5 = 1.4 ; A0 = 1.4 + 0.45*4.87 = 3.5915
         let want_adv = [3.5915f32, 4.87, 4.6];
         for t in 0..3 {
-            assert!((s.advantages[t] - want_adv[t]).abs() < 1e-5, "t {t}: {}", s.advantages[t]);
+            assert!(
+                (s.advantages[t] - want_adv[t]).abs() < 1e-5,
+                "t {t}: {}",
+                s.advantages[t]
+            );
             assert!((s.returns[t] - (want_adv[t] + s.values[t])).abs() < 1e-5);
         }
     }

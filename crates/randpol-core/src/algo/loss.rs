@@ -78,7 +78,11 @@ pub fn chunk_loss_grads(
         // that branch is flat in r outside [1-eps, 1+eps]. Inside, both
         // branches coincide, so the gradient is -A r either way.
         let active = unclipped >= clipped || (ratio >= 1.0 - eps && ratio <= 1.0 + eps);
-        let d_logp = if active { -adv * ratio * c.inv_batch } else { 0.0 };
+        let d_logp = if active {
+            -adv * ratio * c.inv_batch
+        } else {
+            0.0
+        };
         for j in 0..a_dim {
             let diff = act[j] - mu_r[j];
             let inv_var = 1.0 / (std[j] * std[j]);
@@ -139,7 +143,17 @@ mod tests {
 
     fn run(st: &RolloutStorage, mu: f32, v: f32) -> (LossSums, f32, f32) {
         let (mut dmu, mut dv, mut ds) = ([0.0f32], [0.0f32], [0.0f64]);
-        let s = chunk_loss_grads(st, &[0], &[mu], &[v], &[1.0], &coefs(), &mut dmu, &mut dv, &mut ds);
+        let s = chunk_loss_grads(
+            st,
+            &[0],
+            &[mu],
+            &[v],
+            &[1.0],
+            &coefs(),
+            &mut dmu,
+            &mut dv,
+            &mut ds,
+        );
         (s, dmu[0], dv[0])
     }
 
@@ -224,7 +238,12 @@ mod tests {
         }
         let idx: Vec<u32> = (0..n as u32).collect();
         let mu: Vec<f32> = st.mu.iter().map(|m| m + 0.05).collect();
-        let v: Vec<f32> = st.values.iter().enumerate().map(|(i, x)| x + 0.1 * (i as f32 - 3.0)).collect();
+        let v: Vec<f32> = st
+            .values
+            .iter()
+            .enumerate()
+            .map(|(i, x)| x + 0.1 * (i as f32 - 3.0))
+            .collect();
         let std = vec![0.9f32, 0.75];
         let c = LossCoefs {
             clip_param: 0.2,
@@ -245,7 +264,11 @@ mod tests {
             p[i] += h;
             m[i] -= h;
             let fd = (loss(&p, &v, &std) - loss(&m, &v, &std)) / (2.0 * h as f64);
-            assert!((fd - dmu[i] as f64).abs() < 2e-3, "mu {i}: {fd} vs {}", dmu[i]);
+            assert!(
+                (fd - dmu[i] as f64).abs() < 2e-3,
+                "mu {i}: {fd} vs {}",
+                dmu[i]
+            );
         }
         for i in 0..n {
             let (mut p, mut m) = (v.clone(), v.clone());

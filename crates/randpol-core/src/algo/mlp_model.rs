@@ -98,29 +98,70 @@ impl ActorCritic for MlpActorCritic {
         true
     }
 
-    fn act(&mut self, obs: &[f32], critic_in: &[f32], n: usize, mu: &mut [f32], values: &mut [f32], _slot: Option<usize>) {
+    fn act(
+        &mut self,
+        obs: &[f32],
+        critic_in: &[f32],
+        n: usize,
+        mu: &mut [f32],
+        values: &mut [f32],
+        _slot: Option<usize>,
+    ) {
         self.mean_action(obs, n, mu);
         self.values(critic_in, n, values);
     }
 
     fn values(&mut self, critic_in: &[f32], n: usize, values: &mut [f32]) {
-        self.critic.forward(&self.params, critic_in, n, &mut self.act_critic_ws);
+        self.critic
+            .forward(&self.params, critic_in, n, &mut self.act_critic_ws);
         values[..n].copy_from_slice(&self.act_critic_ws.outs.last().unwrap()[..n]);
     }
 
     fn mean_action(&mut self, obs: &[f32], n: usize, mu: &mut [f32]) {
         let a = self.shape.action_dim;
-        self.actor.forward(&self.params, obs, n, &mut self.act_actor_ws);
+        self.actor
+            .forward(&self.params, obs, n, &mut self.act_actor_ws);
         mu[..n * a].copy_from_slice(&self.act_actor_ws.outs.last().unwrap()[..n * a]);
     }
 
-    fn minibatch_gradients(&mut self, st: &RolloutStorage, idx: &[u32], coefs: &LossCoefs) -> LossSums {
+    fn rollout_values(&mut self, st: &RolloutStorage, idx: &[u32], out: &mut [f32]) {
+        let cap = self.shape.minibatch;
+        for (ix, o) in idx.chunks(cap).zip(out.chunks_mut(cap)) {
+            gather_rows(
+                &st.critic_obs,
+                self.shape.critic_in_dim,
+                ix,
+                &mut self.mb_critic_in,
+            );
+            self.critic.forward(
+                &self.params,
+                &self.mb_critic_in,
+                ix.len(),
+                &mut self.mb_critic_ws,
+            );
+            o.copy_from_slice(&self.mb_critic_ws.outs.last().unwrap()[..ix.len()]);
+        }
+    }
+
+    fn minibatch_gradients(
+        &mut self,
+        st: &RolloutStorage,
+        idx: &[u32],
+        coefs: &LossCoefs,
+    ) -> LossSums {
         let mb = idx.len();
         let a = self.shape.action_dim;
         gather_rows(&st.obs, self.shape.obs_dim, idx, &mut self.mb_obs);
-        gather_rows(&st.critic_obs, self.shape.critic_in_dim, idx, &mut self.mb_critic_in);
-        self.actor.forward(&self.params, &self.mb_obs, mb, &mut self.mb_actor_ws);
-        self.critic.forward(&self.params, &self.mb_critic_in, mb, &mut self.mb_critic_ws);
+        gather_rows(
+            &st.critic_obs,
+            self.shape.critic_in_dim,
+            idx,
+            &mut self.mb_critic_in,
+        );
+        self.actor
+            .forward(&self.params, &self.mb_obs, mb, &mut self.mb_actor_ws);
+        self.critic
+            .forward(&self.params, &self.mb_critic_in, mb, &mut self.mb_critic_ws);
         self.effective_std_into_buf();
 
         let mu = &self.mb_actor_ws.outs.last().unwrap()[..mb * a];
@@ -158,8 +199,15 @@ impl ActorCritic for MlpActorCritic {
         }
 
         self.grads.fill(0.0);
-        self.actor
-            .backward(&self.params, &mut self.grads, &self.mb_obs, mb, &mut self.mb_actor_ws, &self.d_mu, false);
+        self.actor.backward(
+            &self.params,
+            &mut self.grads,
+            &self.mb_obs,
+            mb,
+            &mut self.mb_actor_ws,
+            &self.d_mu,
+            false,
+        );
         self.critic.backward(
             &self.params,
             &mut self.grads,

@@ -36,7 +36,10 @@ pub trait ActorCritic: Send {
 
     /// Range of the raw std parameter in the trainable buffer.
     fn std_range(&self) -> Range<usize> {
-        self.layout().get("std").expect("every model has a std").range()
+        self.layout()
+            .get("std")
+            .expect("every model has a std")
+            .range()
     }
     /// Range of the critic's trainable tensors.
     fn critic_range(&self) -> Range<usize> {
@@ -45,7 +48,15 @@ pub trait ActorCritic: Send {
 
     /// Policy mean and value for `n` rows. With `slot = Some(t)` the rows are
     /// rollout step `t` (RANDPOL keeps their features for the update).
-    fn act(&mut self, obs: &[f32], critic_in: &[f32], n: usize, mu: &mut [f32], values: &mut [f32], slot: Option<usize>);
+    fn act(
+        &mut self,
+        obs: &[f32],
+        critic_in: &[f32],
+        n: usize,
+        mu: &mut [f32],
+        values: &mut [f32],
+        slot: Option<usize>,
+    );
 
     /// Values only (the bootstrap pass after the last step).
     fn values(&mut self, critic_in: &[f32], n: usize, values: &mut [f32]);
@@ -55,11 +66,22 @@ pub trait ActorCritic: Send {
 
     /// Fills the gradient buffer with the gradient of the PPO loss over
     /// minibatch `idx` (the entropy term excluded; the update adds it).
-    fn minibatch_gradients(&mut self, st: &RolloutStorage, idx: &[u32], coefs: &LossCoefs) -> LossSums;
+    fn minibatch_gradients(
+        &mut self,
+        st: &RolloutStorage,
+        idx: &[u32],
+        coefs: &LossCoefs,
+    ) -> LossSums;
+
+    /// Values of rollout samples `idx` under the current critic (diagnostics, tests).
+    fn rollout_values(&mut self, st: &RolloutStorage, idx: &[u32], out: &mut [f32]);
 
     /// Closed-form critic readout fit on the kept features; only RANDPOL has one.
     fn fit_critic_ridge(&mut self, _st: &RolloutStorage, _lambda: f64) -> Result<(), String> {
-        Err("critic_fit = \"ridge\" needs a fixed feature map (algorithm.kind = \"randpol\")".into())
+        Err(
+            "critic_fit = \"ridge\" needs a fixed feature map (algorithm.kind = \"randpol\")"
+                .into(),
+        )
     }
 
     /// Whether the rollout storage must keep observations (PPO re-runs the
@@ -76,7 +98,12 @@ pub trait ActorCritic: Send {
 }
 
 /// Builds the configured model; `seed` drives the frozen draw and the init.
-pub fn build_model(kind: AlgorithmKind, cfg: &ModelConfig, shape: ModelShape, seed: u64) -> Box<dyn ActorCritic> {
+pub fn build_model(
+    kind: AlgorithmKind,
+    cfg: &ModelConfig,
+    shape: ModelShape,
+    seed: u64,
+) -> Box<dyn ActorCritic> {
     match kind {
         AlgorithmKind::Ppo => Box::new(MlpActorCritic::new(cfg, shape, seed)),
         AlgorithmKind::Randpol => Box::new(RandomFeatureActorCritic::new(cfg, shape, seed)),
@@ -85,7 +112,13 @@ pub fn build_model(kind: AlgorithmKind, cfg: &ModelConfig, shape: ModelShape, se
 
 /// `(trainable, total)` parameter counts of a configuration, without
 /// allocating rollout buffers.
-pub fn parameter_counts(kind: AlgorithmKind, cfg: &ModelConfig, obs_dim: usize, critic_in_dim: usize, action_dim: usize) -> (usize, usize) {
+pub fn parameter_counts(
+    kind: AlgorithmKind,
+    cfg: &ModelConfig,
+    obs_dim: usize,
+    critic_in_dim: usize,
+    action_dim: usize,
+) -> (usize, usize) {
     let shape = ModelShape {
         obs_dim,
         critic_in_dim,

@@ -78,15 +78,33 @@ impl RandomFeatureActorCritic {
         adims.extend(&cfg.actor_hidden);
         let mut cdims = vec![shape.critic_in_dim];
         cdims.extend(&cfg.critic_hidden);
-        let actor_net = Mlp::register(&mut frozen_layout, "actor_features", &adims, cfg.activation, true);
-        let critic_net = Mlp::register(&mut frozen_layout, "critic_features", &cdims, cfg.activation, true);
+        let actor_net = Mlp::register(
+            &mut frozen_layout,
+            "actor_features",
+            &adims,
+            cfg.activation,
+            true,
+        );
+        let critic_net = Mlp::register(
+            &mut frozen_layout,
+            "critic_features",
+            &cdims,
+            cfg.activation,
+            true,
+        );
         let mut frozen = vec![0.0f32; frozen_layout.total];
         let mut rng = stream(seed, Stream::FrozenFeatures);
         for net in [&actor_net, &critic_net] {
             for l in 0..net.num_layers() {
                 let (wr, br, fan_in, _) = net.layer_ranges(l);
                 let (w, b) = frozen.split_at_mut(br.start);
-                init_uniform_fan_in(&mut rng, &mut w[wr], &mut b[..br.len()], fan_in, cfg.feature_init_scale as f32);
+                init_uniform_fan_in(
+                    &mut rng,
+                    &mut w[wr],
+                    &mut b[..br.len()],
+                    fan_in,
+                    cfg.feature_init_scale as f32,
+                );
             }
         }
         let fa = actor_net.out_dim();
@@ -144,12 +162,26 @@ impl RandomFeatureActorCritic {
 
     fn readout_actor(&self, phi: &[f32], n: usize, mu: &mut [f32]) {
         let (a, fa) = (self.shape.action_dim, self.actor_features.dim());
-        readout(&self.params[self.actor_w..self.actor_w + a * fa], &self.params[self.actor_b..self.actor_b + a], phi, n, fa, mu);
+        readout(
+            &self.params[self.actor_w..self.actor_w + a * fa],
+            &self.params[self.actor_b..self.actor_b + a],
+            phi,
+            n,
+            fa,
+            mu,
+        );
     }
 
     fn readout_critic(&self, phi: &[f32], n: usize, v: &mut [f32]) {
         let fc = self.critic_features.dim();
-        readout(&self.params[self.critic_w..self.critic_w + fc], &self.params[self.critic_b..self.critic_b + 1], phi, n, fc, v);
+        readout(
+            &self.params[self.critic_w..self.critic_w + fc],
+            &self.params[self.critic_b..self.critic_b + 1],
+            phi,
+            n,
+            fc,
+            v,
+        );
     }
 
     /// The critic's kept features and readout, for the ridge fit and its tests.
@@ -194,10 +226,22 @@ impl ActorCritic for RandomFeatureActorCritic {
         false
     }
 
-    fn act(&mut self, obs: &[f32], critic_in: &[f32], n: usize, mu: &mut [f32], values: &mut [f32], slot: Option<usize>) {
+    fn act(
+        &mut self,
+        obs: &[f32],
+        critic_in: &[f32],
+        n: usize,
+        mu: &mut [f32],
+        values: &mut [f32],
+        slot: Option<usize>,
+    ) {
         let (fa, fc) = (self.actor_features.dim(), self.critic_features.dim());
-        self.actor_features.net.forward(&self.frozen, obs, n, &mut self.act_actor_ws);
-        self.critic_features.net.forward(&self.frozen, critic_in, n, &mut self.act_critic_ws);
+        self.actor_features
+            .net
+            .forward(&self.frozen, obs, n, &mut self.act_actor_ws);
+        self.critic_features
+            .net
+            .forward(&self.frozen, critic_in, n, &mut self.act_critic_ws);
         let phi_a = &self.act_actor_ws.outs.last().unwrap()[..n * fa];
         let phi_c = &self.act_critic_ws.outs.last().unwrap()[..n * fc];
         self.readout_actor(phi_a, n, mu);
@@ -211,20 +255,45 @@ impl ActorCritic for RandomFeatureActorCritic {
 
     fn values(&mut self, critic_in: &[f32], n: usize, values: &mut [f32]) {
         let fc = self.critic_features.dim();
-        self.critic_features.net.forward(&self.frozen, critic_in, n, &mut self.act_critic_ws);
+        self.critic_features
+            .net
+            .forward(&self.frozen, critic_in, n, &mut self.act_critic_ws);
         let phi_c = &self.act_critic_ws.outs.last().unwrap()[..n * fc];
         self.readout_critic(phi_c, n, values);
     }
 
     fn mean_action(&mut self, obs: &[f32], n: usize, mu: &mut [f32]) {
         let fa = self.actor_features.dim();
-        self.actor_features.net.forward(&self.frozen, obs, n, &mut self.act_actor_ws);
+        self.actor_features
+            .net
+            .forward(&self.frozen, obs, n, &mut self.act_actor_ws);
         let phi_a = &self.act_actor_ws.outs.last().unwrap()[..n * fa];
         self.readout_actor(phi_a, n, mu);
     }
 
-    fn minibatch_gradients(&mut self, st: &RolloutStorage, idx: &[u32], coefs: &LossCoefs) -> LossSums {
-        let (a, fa, fc) = (self.shape.action_dim, self.actor_features.dim(), self.critic_features.dim());
+    fn rollout_values(&mut self, _st: &RolloutStorage, idx: &[u32], out: &mut [f32]) {
+        let fc = self.critic_features.dim();
+        let mut phi = vec![0.0f32; CHUNK * fc];
+        for (ix, o) in idx.chunks(CHUNK).zip(out.chunks_mut(CHUNK)) {
+            for (r, &s) in ix.iter().enumerate() {
+                let s = s as usize;
+                phi[r * fc..(r + 1) * fc].copy_from_slice(&self.kept_critic[s * fc..(s + 1) * fc]);
+            }
+            self.readout_critic(&phi, ix.len(), o);
+        }
+    }
+
+    fn minibatch_gradients(
+        &mut self,
+        st: &RolloutStorage,
+        idx: &[u32],
+        coefs: &LossCoefs,
+    ) -> LossSums {
+        let (a, fa, fc) = (
+            self.shape.action_dim,
+            self.actor_features.dim(),
+            self.critic_features.dim(),
+        );
         let mut std = vec![0.0f32; a];
         self.effective_std(&mut std);
         let n_chunks = idx.len().div_ceil(CHUNK);
@@ -243,21 +312,53 @@ impl ActorCritic for RandomFeatureActorCritic {
                 let n = ix.len();
                 for (r, &smp) in ix.iter().enumerate() {
                     let smp = smp as usize;
-                    s.phi_a[r * fa..(r + 1) * fa].copy_from_slice(&this.kept_actor[smp * fa..(smp + 1) * fa]);
-                    s.phi_c[r * fc..(r + 1) * fc].copy_from_slice(&this.kept_critic[smp * fc..(smp + 1) * fc]);
+                    s.phi_a[r * fa..(r + 1) * fa]
+                        .copy_from_slice(&this.kept_actor[smp * fa..(smp + 1) * fa]);
+                    s.phi_c[r * fc..(r + 1) * fc]
+                        .copy_from_slice(&this.kept_critic[smp * fc..(smp + 1) * fc]);
                 }
                 this.readout_actor(&s.phi_a, n, &mut s.mu);
                 this.readout_critic(&s.phi_c, n, &mut s.v);
-                let sums = chunk_loss_grads(st, ix, &s.mu, &s.v, &std, coefs, &mut s.d_mu, &mut s.d_v, &mut s.d_std);
+                let sums = chunk_loss_grads(
+                    st,
+                    ix,
+                    &s.mu,
+                    &s.v,
+                    &std,
+                    coefs,
+                    &mut s.d_mu,
+                    &mut s.d_v,
+                    &mut s.d_std,
+                );
                 s.sums.add(&sums);
                 // dW_actor += dmu^T phi_a ; db_actor += column sums of dmu.
-                matmul(&mut s.grad[aw..aw + a * fa], &s.d_mu, Op::T, &s.phi_a, Op::N, a, n, fa, true);
+                matmul(
+                    &mut s.grad[aw..aw + a * fa],
+                    &s.d_mu,
+                    Op::T,
+                    &s.phi_a,
+                    Op::N,
+                    a,
+                    n,
+                    fa,
+                    true,
+                );
                 for row in s.d_mu[..n * a].chunks_exact(a) {
                     for (g, d) in s.grad[ab..ab + a].iter_mut().zip(row) {
                         *g += d;
                     }
                 }
-                matmul(&mut s.grad[cw..cw + fc], &s.d_v, Op::T, &s.phi_c, Op::N, 1, n, fc, true);
+                matmul(
+                    &mut s.grad[cw..cw + fc],
+                    &s.d_v,
+                    Op::T,
+                    &s.phi_c,
+                    Op::N,
+                    1,
+                    n,
+                    fc,
+                    true,
+                );
                 s.grad[cb] += s.d_v[..n].iter().sum::<f32>();
             }
         });
@@ -284,7 +385,13 @@ impl ActorCritic for RandomFeatureActorCritic {
     fn fit_critic_ridge(&mut self, st: &RolloutStorage, lambda: f64) -> Result<(), String> {
         let fc = self.critic_features.dim();
         let s = st.num_samples();
-        let sol = super::ridge::ridge_readout(&self.kept_critic[..s * fc], &st.returns[..s], s, fc, lambda)?;
+        let sol = super::ridge::ridge_readout(
+            &self.kept_critic[..s * fc],
+            &st.returns[..s],
+            s,
+            fc,
+            lambda,
+        )?;
         let (cw, cb) = (self.critic_w, self.critic_b);
         self.params[cw..cw + fc].copy_from_slice(&sol[..fc]);
         self.params[cb] = sol[fc];

@@ -10,7 +10,13 @@ use crate::linalg::{Op, matmul};
 use faer::linalg::solvers::Solve;
 
 /// Returns `f + 1` coefficients: the `f` feature weights, then the bias.
-pub fn ridge_readout(phi: &[f32], targets: &[f32], s: usize, f: usize, lambda: f64) -> Result<Vec<f32>, String> {
+pub fn ridge_readout(
+    phi: &[f32],
+    targets: &[f32],
+    s: usize,
+    f: usize,
+    lambda: f64,
+) -> Result<Vec<f32>, String> {
     if s == 0 {
         return Err("ridge critic fit: empty rollout".into());
     }
@@ -49,7 +55,9 @@ pub fn ridge_readout(phi: &[f32], targets: &[f32], s: usize, f: usize, lambda: f
     let w = llt.solve(&b);
     let out: Vec<f32> = (0..n).map(|i| w[(i, 0)] as f32).collect();
     if out.iter().any(|x| !x.is_finite()) {
-        return Err("ridge critic fit produced non-finite weights; raise algorithm.ridge_lambda".into());
+        return Err(
+            "ridge critic fit produced non-finite weights; raise algorithm.ridge_lambda".into(),
+        );
     }
     Ok(out)
 }
@@ -63,9 +71,16 @@ mod tests {
         // targets = 2 x0 - x1 + 0.5, noise-free: tiny lambda gives the weights back.
         let s = 200;
         let f = 2;
-        let phi: Vec<f32> = (0..s * f).map(|i| ((i * 17 % 29) as f32 - 14.0) * 0.1).collect();
-        let t: Vec<f32> = (0..s).map(|r| 2.0 * phi[r * 2] - phi[r * 2 + 1] + 0.5).collect();
+        let phi: Vec<f32> = (0..s * f)
+            .map(|i| ((i * 17 % 29) as f32 - 14.0) * 0.1)
+            .collect();
+        let t: Vec<f32> = (0..s)
+            .map(|r| 2.0 * phi[r * 2] - phi[r * 2 + 1] + 0.5)
+            .collect();
         let w = ridge_readout(&phi, &t, s, f, 1e-9).unwrap();
-        assert!((w[0] - 2.0).abs() < 1e-3 && (w[1] + 1.0).abs() < 1e-3 && (w[2] - 0.5).abs() < 1e-3, "{w:?}");
+        assert!(
+            (w[0] - 2.0).abs() < 1e-3 && (w[1] + 1.0).abs() < 1e-3 && (w[2] - 0.5).abs() < 1e-3,
+            "{w:?}"
+        );
     }
 }

@@ -5,8 +5,8 @@
 use super::loss::LossCoefs;
 use super::model::ActorCritic;
 use crate::config::{AlgorithmConfig, CriticFit, Schedule};
-use crate::nn::gaussian::MIN_STD;
 use crate::nn::DiagGaussian;
+use crate::nn::gaussian::MIN_STD;
 use crate::optim::{Adam, clip_grad_norm};
 use crate::rng::{Stream, stream};
 use crate::storage::RolloutStorage;
@@ -60,7 +60,11 @@ impl PpoUpdate {
     }
 
     /// Runs every epoch and minibatch on `st` (returns and advantages already computed).
-    pub fn update(&mut self, model: &mut dyn ActorCritic, st: &mut RolloutStorage) -> Result<UpdateStats, String> {
+    pub fn update(
+        &mut self,
+        model: &mut dyn ActorCritic,
+        st: &mut RolloutStorage,
+    ) -> Result<UpdateStats, String> {
         let cfg = self.cfg.clone();
         if cfg.normalize_advantage {
             st.normalize_advantages();
@@ -93,7 +97,11 @@ impl PpoUpdate {
         let a_dim = std_range.len();
         let critic = model.critic_range();
         // With a ridge critic the optimizer and the clip see only the actor part.
-        let trained = if ridge { 0..critic.start } else { 0..model.layout().total };
+        let trained = if ridge {
+            0..critic.start
+        } else {
+            0..model.layout().total
+        };
         let mut stats = UpdateStats::default();
         let mut std = vec![0.0f32; a_dim];
         let steps = cfg.num_learning_epochs * cfg.num_mini_batches;
@@ -104,7 +112,8 @@ impl PpoUpdate {
                 let sums = model.minibatch_gradients(st, idx, &coefs);
                 let kl = sums.kl / mb as f64;
                 if cfg.schedule == Schedule::Adaptive {
-                    self.learning_rate = adapt_learning_rate(self.learning_rate, kl, cfg.desired_kl);
+                    self.learning_rate =
+                        adapt_learning_rate(self.learning_rate, kl, cfg.desired_kl);
                 }
                 model.effective_std(&mut std);
                 let entropy = DiagGaussian::entropy(&std) as f64;
@@ -122,7 +131,8 @@ impl PpoUpdate {
                     grads[critic.clone()].fill(0.0);
                 }
                 clip_grad_norm(&mut grads[trained.clone()], cfg.max_grad_norm);
-                self.adam.step(params, grads, self.learning_rate, trained.clone());
+                self.adam
+                    .step(params, grads, self.learning_rate, trained.clone());
 
                 stats.value_loss += sums.value / mb as f64;
                 stats.surrogate_loss += sums.surrogate / mb as f64;

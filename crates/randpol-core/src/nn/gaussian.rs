@@ -43,7 +43,8 @@ impl DiagGaussian {
         let mut s = 0.0f32;
         for j in 0..mu_old.len() {
             let d = mu_old[j] - mu_new[j];
-            s += (std_new[j] / std_old[j]).ln() + (std_old[j] * std_old[j] + d * d) / (2.0 * std_new[j] * std_new[j])
+            s += (std_new[j] / std_old[j]).ln()
+                + (std_old[j] * std_old[j] + d * d) / (2.0 * std_new[j] * std_new[j])
                 - 0.5;
         }
         s
@@ -80,6 +81,9 @@ mod tests {
         // KL(N(0,1) || N(1,2)) = ln 2 + (1 + 1)/8 - 0.5
         let kl = DiagGaussian::kl(&[0.0], &[1.0], &[1.0], &[2.0]);
         assert!((kl - (std::f32::consts::LN_2 + 0.25 - 0.5)).abs() < 1e-6);
-        assert_eq!(DiagGaussian::kl(&[0.3, -1.0], &[0.7, 1.1], &[0.3, -1.0], &[0.7, 1.1]), 0.0);
+        assert_eq!(
+            DiagGaussian::kl(&[0.3, -1.0], &[0.7, 1.1], &[0.3, -1.0], &[0.7, 1.1]),
+            0.0
+        );
     }
 }

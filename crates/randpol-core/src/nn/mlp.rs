@@ -80,15 +80,32 @@ impl Mlp {
     }
 
     /// `(weight range, bias range, in, out)` of layer `l` in the buffer.
-    pub fn layer_ranges(&self, l: usize) -> (std::ops::Range<usize>, std::ops::Range<usize>, usize, usize) {
+    pub fn layer_ranges(
+        &self,
+        l: usize,
+    ) -> (std::ops::Range<usize>, std::ops::Range<usize>, usize, usize) {
         let v = self.layers[l];
-        (v.w..v.w + v.in_dim * v.out_dim, v.b..v.b + v.out_dim, v.in_dim, v.out_dim)
+        (
+            v.w..v.w + v.in_dim * v.out_dim,
+            v.b..v.b + v.out_dim,
+            v.in_dim,
+            v.out_dim,
+        )
     }
 
     pub fn workspace(&self, max_batch: usize) -> MlpWorkspace {
-        let widest = self.layers.iter().map(|l| l.out_dim.max(l.in_dim)).max().unwrap();
+        let widest = self
+            .layers
+            .iter()
+            .map(|l| l.out_dim.max(l.in_dim))
+            .max()
+            .unwrap();
         MlpWorkspace {
-            outs: self.layers.iter().map(|l| vec![0.0; max_batch * l.out_dim]).collect(),
+            outs: self
+                .layers
+                .iter()
+                .map(|l| vec![0.0; max_batch * l.out_dim])
+                .collect(),
             grad_a: vec![0.0; max_batch * widest],
             grad_b: vec![0.0; max_batch * widest],
             d_input: Vec::new(),
@@ -108,11 +125,28 @@ impl Mlp {
             let (prev, rest) = ws.outs.split_at_mut(l);
             let input: &[f32] = if l == 0 { x } else { &prev[l - 1] };
             let out = &mut rest[0];
-            assert!(out.len() >= batch * v.out_dim, "workspace sized for a smaller batch");
+            assert!(
+                out.len() >= batch * v.out_dim,
+                "workspace sized for a smaller batch"
+            );
             let w = &params[v.w..v.w + v.in_dim * v.out_dim];
-            matmul(out, input, Op::N, w, Op::T, batch, v.in_dim, v.out_dim, false);
+            matmul(
+                out,
+                input,
+                Op::N,
+                w,
+                Op::T,
+                batch,
+                v.in_dim,
+                v.out_dim,
+                false,
+            );
             let bias = &params[v.b..v.b + v.out_dim];
-            let act = if self.activated(l) { Some(self.activation) } else { None };
+            let act = if self.activated(l) {
+                Some(self.activation)
+            } else {
+                None
+            };
             bias_activation(&mut out[..batch * v.out_dim], bias, act);
         }
     }
@@ -140,7 +174,11 @@ impl Mlp {
             let n_out = batch * v.out_dim;
             // dZ = dY * act'(Y), in place in grad_a.
             if self.activated(l) {
-                scale_by_activation_grad(&mut ws.grad_a[..n_out], &ws.outs[l][..n_out], self.activation);
+                scale_by_activation_grad(
+                    &mut ws.grad_a[..n_out],
+                    &ws.outs[l][..n_out],
+                    self.activation,
+                );
             }
             let input: &[f32] = if l == 0 { x } else { &ws.outs[l - 1] };
             // dW += dZ^T X
@@ -155,11 +193,26 @@ impl Mlp {
                 v.in_dim,
                 true,
             );
-            super::column_sums_into(&ws.grad_a, batch, v.out_dim, &mut grads[v.b..v.b + v.out_dim]);
+            super::column_sums_into(
+                &ws.grad_a,
+                batch,
+                v.out_dim,
+                &mut grads[v.b..v.b + v.out_dim],
+            );
             if l > 0 || need_d_input {
                 // dX = dZ W
                 let w = &params[v.w..v.w + v.in_dim * v.out_dim];
-                matmul(&mut ws.grad_b, &ws.grad_a, Op::N, w, Op::N, batch, v.out_dim, v.in_dim, false);
+                matmul(
+                    &mut ws.grad_b,
+                    &ws.grad_a,
+                    Op::N,
+                    w,
+                    Op::N,
+                    batch,
+                    v.out_dim,
+                    v.in_dim,
+                    false,
+                );
                 std::mem::swap(&mut ws.grad_a, &mut ws.grad_b);
             }
         }
@@ -186,12 +239,13 @@ fn bias_activation(y: &mut [f32], bias: &[f32], act: Option<Activation>) {
     }
     let cols = bias.len();
     let rows_per_task = (16384 / cols).max(1);
-    y.par_chunks_mut(rows_per_task * cols).for_each(|block| match act {
-        Some(Activation::Elu) => pass(block, bias, |x| Activation::Elu.apply(x)),
-        Some(Activation::Relu) => pass(block, bias, |x| x.max(0.0)),
-        Some(Activation::Tanh) => pass(block, bias, |x| x.tanh()),
-        None => pass(block, bias, |x| x),
-    });
+    y.par_chunks_mut(rows_per_task * cols)
+        .for_each(|block| match act {
+            Some(Activation::Elu) => pass(block, bias, |x| Activation::Elu.apply(x)),
+            Some(Activation::Relu) => pass(block, bias, |x| x.max(0.0)),
+            Some(Activation::Tanh) => pass(block, bias, |x| x.tanh()),
+            None => pass(block, bias, |x| x),
+        });
 }
 
 /// `g *= act'(y)`, the activation's derivative through its output.
@@ -202,11 +256,13 @@ fn scale_by_activation_grad(g: &mut [f32], y: &[f32], act: Activation) {
             *g *= f(*y);
         }
     }
-    g.par_chunks_mut(16384).zip(y.par_chunks(16384)).for_each(|(g, y)| match act {
-        Activation::Elu => pass(g, y, |y| Activation::Elu.grad_from_output(y)),
-        Activation::Relu => pass(g, y, |y| Activation::Relu.grad_from_output(y)),
-        Activation::Tanh => pass(g, y, |y| Activation::Tanh.grad_from_output(y)),
-    });
+    g.par_chunks_mut(16384)
+        .zip(y.par_chunks(16384))
+        .for_each(|(g, y)| match act {
+            Activation::Elu => pass(g, y, |y| Activation::Elu.grad_from_output(y)),
+            Activation::Relu => pass(g, y, |y| Activation::Relu.grad_from_output(y)),
+            Activation::Tanh => pass(g, y, |y| Activation::Tanh.grad_from_output(y)),
+        });
 }
 
 #[cfg(test)]
@@ -261,7 +317,9 @@ mod tests {
             let (w, b) = params.split_at_mut(br.start);
             init_uniform_fan_in(&mut rng, &mut w[wr], &mut b[..br.len()], i, 1.0);
         }
-        let x: Vec<f32> = (0..batch * 5).map(|i| ((i * 7 % 11) as f32 - 5.0) * 0.3).collect();
+        let x: Vec<f32> = (0..batch * 5)
+            .map(|i| ((i * 7 % 11) as f32 - 5.0) * 0.3)
+            .collect();
         // Loss = sum(out * c) with fixed c, so d_out = c.
         let c: Vec<f32> = (0..batch * 3).map(|i| (i as f32 * 0.7).sin()).collect();
         let mut ws = mlp.workspace(batch);
@@ -273,7 +331,11 @@ mod tests {
         let x64: Vec<f64> = x.iter().map(|&v| v as f64).collect();
         let c64: Vec<f64> = c.iter().map(|&v| v as f64).collect();
         let loss = |p: &[f64], x: &[f64]| -> f64 {
-            forward_f64(&mlp, p, x, batch).iter().zip(&c64).map(|(a, b)| a * b).sum()
+            forward_f64(&mlp, p, x, batch)
+                .iter()
+                .zip(&c64)
+                .map(|(a, b)| a * b)
+                .sum()
         };
         let h = 1e-6;
         for i in 0..layout.total {
@@ -294,7 +356,10 @@ mod tests {
             let mut xm = x64.clone();
             xm[i] -= h;
             let fd = (loss(&p64, &xp) - loss(&p64, &xm)) / (2.0 * h);
-            assert!((fd - ws.d_input[i] as f64).abs() < 1e-3 * (1.0 + fd.abs()), "input {i}");
+            assert!(
+                (fd - ws.d_input[i] as f64).abs() < 1e-3 * (1.0 + fd.abs()),
+                "input {i}"
+            );
         }
     }
 
@@ -317,8 +382,12 @@ mod tests {
         let batch = 3000;
         let mut layout = ParamLayout::default();
         let mlp = Mlp::register(&mut layout, "net", &dims, Activation::Elu, false);
-        let params: Vec<f32> = (0..layout.total).map(|i| ((i * 37 % 101) as f32 - 50.0) * 0.002).collect();
-        let x: Vec<f32> = (0..batch * 45).map(|i| ((i * 13 % 17) as f32 - 8.0) * 0.1).collect();
+        let params: Vec<f32> = (0..layout.total)
+            .map(|i| ((i * 37 % 101) as f32 - 50.0) * 0.002)
+            .collect();
+        let x: Vec<f32> = (0..batch * 45)
+            .map(|i| ((i * 13 % 17) as f32 - 8.0) * 0.1)
+            .collect();
         let mut ws = mlp.workspace(batch);
         mlp.forward(&params, &x, batch, &mut ws);
         let p64: Vec<f64> = params.iter().map(|&v| v as f64).collect();

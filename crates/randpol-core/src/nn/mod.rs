@@ -85,7 +85,7 @@ pub fn fast_exp(x: f32) -> f32 {
     p = p.mul_add(r, 8.333_452e-3);
     p = p.mul_add(r, 4.166_579_6e-2);
     p = p.mul_add(r, 1.666_666_5e-1);
-    p = p.mul_add(r, 5.000_000_1e-1);
+    p = p.mul_add(r, 0.5);
     let e = (p * r).mul_add(r, r) + 1.0;
     // SAFETY: x is clamped, so n lies in [-126, 128] and fits an i32. The
     // unchecked conversion vectorizes; `as` (saturating) is scalarized.
@@ -96,7 +96,13 @@ pub fn fast_exp(x: f32) -> f32 {
 
 /// Fills `w` (`[out, in]`) and `b` with U[-s/sqrt(fan_in), s/sqrt(fan_in)],
 /// PyTorch's default `nn.Linear` init when `s = 1`.
-pub fn init_uniform_fan_in<R: Rng>(rng: &mut R, w: &mut [f32], b: &mut [f32], fan_in: usize, scale: f32) {
+pub fn init_uniform_fan_in<R: Rng>(
+    rng: &mut R,
+    w: &mut [f32],
+    b: &mut [f32],
+    fan_in: usize,
+    scale: f32,
+) {
     let a = scale / (fan_in as f32).sqrt();
     for x in w.iter_mut().chain(b.iter_mut()) {
         *x = rng.random_range(-a..=a);

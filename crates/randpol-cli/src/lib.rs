@@ -1,0 +1,21 @@
+//! The `randpol` run layer: configs and presets, the task registry, the
+//! training loop around the core's runner, and the benchmarks. `main.rs`
+//! only parses the command line and calls into here.
+
+pub mod bench;
+pub mod config;
+pub mod tasks;
+pub mod train;
+
+/// `1234567` -> `"1,234,567"`.
+pub fn group_thousands(n: usize) -> String {
+    let s = n.to_string();
+    let mut out = String::new();
+    for (i, c) in s.chars().enumerate() {
+        if i > 0 && (s.len() - i).is_multiple_of(3) {
+            out.push(',');
+        }
+        out.push(c);
+    }
+    out
+}

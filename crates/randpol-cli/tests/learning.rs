@@ -1,0 +1,56 @@
+//! Learning tests: both algorithms must lift the mean Pendulum return from
+//! the random policy's (about -1200) above -400 within 1M env steps, for
+//! each of three fixed seeds.
+
+mod common;
+
+const BUDGET: u64 = 1_000_000;
+const TARGET: f64 = -400.0;
+
+/// Trains until the mean of the last 100 full-length episodes beats the
+/// target; returns (steps used, mean return then, first mean seen).
+fn steps_to_target(preset: &str, seed: u64) -> (u64, f64, f64) {
+    let seed_set = format!("runner.seed={seed}");
+    let mut r = common::runner(preset, &[&seed_set, "runner.max_iterations=1000"]);
+    let mut first = None;
+    while r.total_steps < BUDGET {
+        let log = r.run_iteration().unwrap();
+        // Episodes cut short by the random initial lengths score better than
+        // full ones; only judge once the window holds full episodes.
+        let full = log.mean_episode_length.is_some_and(|l| l >= 199.99);
+        if let (true, Some(m)) = (full, log.mean_reward) {
+            first.get_or_insert(m);
+            if m > TARGET {
+                return (r.total_steps, m, first.unwrap());
+            }
+        }
+    }
+    (
+        r.total_steps,
+        r.episodes.mean_return().unwrap_or(f64::NEG_INFINITY),
+        first.unwrap_or(f64::NAN),
+    )
+}
+
+fn check(preset: &str) {
+    for seed in [1, 2, 3] {
+        let (steps, reached, first) = steps_to_target(preset, seed);
+        eprintln!(
+            "{preset} seed {seed}: first full-window mean {first:.1}, reached {reached:.1} after {steps} steps"
+        );
+        assert!(
+            reached > TARGET && steps <= BUDGET,
+            "{preset} seed {seed}: mean return {reached:.1} after {steps} env steps (target > {TARGET})"
+        );
+    }
+}
+
+#[test]
+fn ppo_learns_pendulum_for_three_seeds() {
+    check("pendulum-ppo");
+}
+
+#[test]
+fn randpol_learns_pendulum_for_three_seeds() {
+    check("pendulum-randpol");
+}
