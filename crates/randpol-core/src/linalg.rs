@@ -34,8 +34,21 @@ pub enum Op {
 ///
 /// With `Op::N`, `a` is stored `[m, k]`; with `Op::T` it is stored `[k, m]`.
 /// Likewise `b` is `[k, n]` or, transposed, `[n, k]`.
-#[allow(clippy::too_many_arguments)]
-pub fn matmul(
+pub fn matmul(c: &mut [f32], a: &[f32], op_a: Op, b: &[f32], op_b: Op, m: usize, k: usize, n: usize, accumulate: bool) {
+    // Threads cost more than they save on tiny products (the per-step policy
+    // pass of a small env batch, the 12-wide readouts of a cache-sized chunk).
+    let t = threads();
+    let parallel = t > 1 && m * n * k >= 1 << 21;
+    matmul_with(c, a, op_a, b, op_b, m, k, n, accumulate, parallel.then_some(t));
+}
+
+/// [`matmul`] on the calling thread only, for callers that parallelize
+/// over row blocks themselves.
+pub fn matmul_serial(c: &mut [f32], a: &[f32], op_a: Op, b: &[f32], op_b: Op, m: usize, k: usize, n: usize, accumulate: bool) {
+    matmul_with(c, a, op_a, b, op_b, m, k, n, accumulate, None);
+}
+
+fn matmul_with(
     c: &mut [f32],
     a: &[f32],
     op_a: Op,
@@ -45,6 +58,7 @@ pub fn matmul(
     k: usize,
     n: usize,
     accumulate: bool,
+    threads: Option<usize>,
 ) {
     assert!(c.len() >= m * n, "matmul: output too small");
     assert!(a.len() >= m * k, "matmul: lhs too small");
@@ -66,14 +80,9 @@ pub fn matmul(
         Op::N => (n as isize, 1isize),
         Op::T => (1isize, k as isize),
     };
-    // Threads cost more than they save on tiny products (the per-step policy
-    // pass of a small env batch, the 12-wide readouts of a cache-sized chunk).
-    let flops = m * n * k;
-    let t = threads();
-    let par = if t > 1 && flops >= 1 << 21 {
-        gemm::Parallelism::Rayon(t)
-    } else {
-        gemm::Parallelism::None
+    let par = match threads {
+        Some(t) => gemm::Parallelism::Rayon(t),
+        None => gemm::Parallelism::None,
     };
     // SAFETY: the asserts above bound every index the strides can reach.
     unsafe {

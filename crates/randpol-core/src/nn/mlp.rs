@@ -1,9 +1,23 @@
 //! A multilayer perceptron over an external flat parameter buffer.
+//!
+//! Forward and backward run over blocks of rows, each block on one thread
+//! with single-threaded GEMMs, so a block's activations and gradients stay in
+//! L2 between a product and the elementwise pass that follows it (bias,
+//! activation, activation derivative). Weight gradients are accumulated per
+//! lane (one lane per worker thread, blocks dealt round-robin) and the lanes
+//! are summed in lane order at the end, so a run is bit-identical for a given
+//! thread count. Measured on 2 cores for the PPO actor at batch 24,576 this
+//! beats whole-batch multi-threaded GEMMs followed by separate elementwise
+//! passes (see `cargo run --release -p randpol-core --example mlp_probe`).
 
 use super::Activation;
-use crate::linalg::{Op, matmul};
+use crate::linalg::{Op, matmul_serial};
 use crate::params::ParamLayout;
 use rayon::prelude::*;
+
+/// Rows per block: 256 rows of the widest PPO layer (512) are 512 KB, so a
+/// block's input, output and gradient fit a 2 MB L2 together.
+pub const BLOCK_ROWS: usize = 256;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 struct LayerView {
@@ -24,27 +38,43 @@ pub struct Mlp {
     pub activate_output: bool,
 }
 
+/// Per-lane scratch of the backward pass.
+#[derive(Debug, Default, Clone)]
+struct Lane {
+    grad_a: Vec<f32>,
+    grad_b: Vec<f32>,
+    /// This lane's weight and bias gradients over the MLP's parameter range.
+    partial: Vec<f32>,
+}
+
 /// Per-layer outputs kept for the backward pass, sized for a maximum batch.
 #[derive(Debug, Default, Clone)]
 pub struct MlpWorkspace {
     /// `outs[l]` holds layer `l`'s post-activation output `[batch, out_l]`.
     pub outs: Vec<Vec<f32>>,
-    /// Gradient scratch, two buffers ping-ponged across layers.
-    grad_a: Vec<f32>,
-    grad_b: Vec<f32>,
+    lanes: Vec<Lane>,
     /// The gradient with respect to the MLP input, when requested.
     pub d_input: Vec<f32>,
 }
 
+/// A raw pointer that may cross threads: each task writes rows no other task touches.
+#[derive(Clone, Copy)]
+struct RowsPtr(*mut f32);
+unsafe impl Send for RowsPtr {}
+unsafe impl Sync for RowsPtr {}
+
+impl RowsPtr {
+    /// # Safety
+    /// `[lo, hi)` must lie inside the buffer and no other live slice may overlap it.
+    #[allow(clippy::mut_from_ref)]
+    unsafe fn slice(&self, lo: usize, hi: usize) -> &mut [f32] {
+        unsafe { std::slice::from_raw_parts_mut(self.0.add(lo), hi - lo) }
+    }
+}
+
 impl Mlp {
     /// Registers the layers' tensors in `layout` under `prefix` (`prefix.0.weight`, ...).
-    pub fn register(
-        layout: &mut ParamLayout,
-        prefix: &str,
-        dims: &[usize],
-        activation: Activation,
-        activate_output: bool,
-    ) -> Self {
+    pub fn register(layout: &mut ParamLayout, prefix: &str, dims: &[usize], activation: Activation, activate_output: bool) -> Self {
         assert!(dims.len() >= 2, "an MLP needs an input and an output size");
         let layers = dims
             .windows(2)
@@ -52,19 +82,10 @@ impl Mlp {
             .map(|(l, d)| {
                 let w = layout.push(format!("{prefix}.{l}.weight"), &[d[1], d[0]]);
                 let b = layout.push(format!("{prefix}.{l}.bias"), &[d[1]]);
-                LayerView {
-                    in_dim: d[0],
-                    out_dim: d[1],
-                    w,
-                    b,
-                }
+                LayerView { in_dim: d[0], out_dim: d[1], w, b }
             })
             .collect();
-        Self {
-            layers,
-            activation,
-            activate_output,
-        }
+        Self { layers, activation, activate_output }
     }
 
     pub fn in_dim(&self) -> usize {
@@ -80,34 +101,22 @@ impl Mlp {
     }
 
     /// `(weight range, bias range, in, out)` of layer `l` in the buffer.
-    pub fn layer_ranges(
-        &self,
-        l: usize,
-    ) -> (std::ops::Range<usize>, std::ops::Range<usize>, usize, usize) {
+    pub fn layer_ranges(&self, l: usize) -> (std::ops::Range<usize>, std::ops::Range<usize>, usize, usize) {
         let v = self.layers[l];
-        (
-            v.w..v.w + v.in_dim * v.out_dim,
-            v.b..v.b + v.out_dim,
-            v.in_dim,
-            v.out_dim,
-        )
+        (v.w..v.w + v.in_dim * v.out_dim, v.b..v.b + v.out_dim, v.in_dim, v.out_dim)
+    }
+
+    /// The span of the parameter buffer this MLP's tensors occupy.
+    pub fn param_range(&self) -> std::ops::Range<usize> {
+        let lo = self.layers.iter().map(|l| l.w.min(l.b)).min().unwrap();
+        let hi = self.layers.iter().map(|l| (l.w + l.in_dim * l.out_dim).max(l.b + l.out_dim)).max().unwrap();
+        lo..hi
     }
 
     pub fn workspace(&self, max_batch: usize) -> MlpWorkspace {
-        let widest = self
-            .layers
-            .iter()
-            .map(|l| l.out_dim.max(l.in_dim))
-            .max()
-            .unwrap();
         MlpWorkspace {
-            outs: self
-                .layers
-                .iter()
-                .map(|l| vec![0.0; max_batch * l.out_dim])
-                .collect(),
-            grad_a: vec![0.0; max_batch * widest],
-            grad_b: vec![0.0; max_batch * widest],
+            outs: self.layers.iter().map(|l| vec![0.0; max_batch * l.out_dim]).collect(),
+            lanes: Vec::new(),
             d_input: Vec::new(),
         }
     }
@@ -120,42 +129,35 @@ impl Mlp {
     /// `ws.outs.last()[..batch * out_dim]`.
     pub fn forward(&self, params: &[f32], x: &[f32], batch: usize, ws: &mut MlpWorkspace) {
         assert!(x.len() >= batch * self.in_dim());
-        for l in 0..self.layers.len() {
-            let v = self.layers[l];
-            let (prev, rest) = ws.outs.split_at_mut(l);
-            let input: &[f32] = if l == 0 { x } else { &prev[l - 1] };
-            let out = &mut rest[0];
-            assert!(
-                out.len() >= batch * v.out_dim,
-                "workspace sized for a smaller batch"
-            );
-            let w = &params[v.w..v.w + v.in_dim * v.out_dim];
-            matmul(
-                out,
-                input,
-                Op::N,
-                w,
-                Op::T,
-                batch,
-                v.in_dim,
-                v.out_dim,
-                false,
-            );
-            let bias = &params[v.b..v.b + v.out_dim];
-            let act = if self.activated(l) {
-                Some(self.activation)
-            } else {
-                None
-            };
-            bias_activation(&mut out[..batch * v.out_dim], bias, act);
+        for (l, v) in self.layers.iter().enumerate() {
+            assert!(ws.outs[l].len() >= batch * v.out_dim, "workspace sized for a smaller batch");
         }
+        let outs: Vec<RowsPtr> = ws.outs.iter_mut().map(|o| RowsPtr(o.as_mut_ptr())).collect();
+        let n_blocks = batch.div_ceil(BLOCK_ROWS);
+        (0..n_blocks).into_par_iter().for_each(|blk| {
+            let lo = blk * BLOCK_ROWS;
+            let hi = (lo + BLOCK_ROWS).min(batch);
+            let rows = hi - lo;
+            for (l, v) in self.layers.iter().enumerate() {
+                // SAFETY: block `blk` alone touches rows [lo, hi) of every layer output.
+                let out = unsafe { outs[l].slice(lo * v.out_dim, hi * v.out_dim) };
+                let input: &[f32] = if l == 0 {
+                    &x[lo * v.in_dim..hi * v.in_dim]
+                } else {
+                    unsafe { outs[l - 1].slice(lo * v.in_dim, hi * v.in_dim) }
+                };
+                let w = &params[v.w..v.w + v.in_dim * v.out_dim];
+                matmul_serial(out, input, Op::N, w, Op::T, rows, v.in_dim, v.out_dim, false);
+                let act = self.activated(l).then_some(self.activation);
+                bias_activation(out, &params[v.b..v.b + v.out_dim], act);
+            }
+        });
     }
 
     /// Back-propagates `d_out` (`[batch, out_dim]`, the loss gradient with
     /// respect to the output) after a [`Mlp::forward`] on the same `x`,
     /// adding the parameter gradients into `grads`. The input gradient goes to
     /// `ws.d_input` only when `need_d_input` (the first layer's is skipped otherwise).
-    #[allow(clippy::too_many_arguments)]
     pub fn backward(
         &self,
         params: &[f32],
@@ -166,86 +168,104 @@ impl Mlp {
         d_out: &[f32],
         need_d_input: bool,
     ) {
-        let last = self.layers.len() - 1;
-        let out_dim = self.out_dim();
-        ws.grad_a[..batch * out_dim].copy_from_slice(&d_out[..batch * out_dim]);
-        for l in (0..=last).rev() {
-            let v = self.layers[l];
-            let n_out = batch * v.out_dim;
-            // dZ = dY * act'(Y), in place in grad_a.
-            if self.activated(l) {
-                scale_by_activation_grad(
-                    &mut ws.grad_a[..n_out],
-                    &ws.outs[l][..n_out],
-                    self.activation,
-                );
-            }
-            let input: &[f32] = if l == 0 { x } else { &ws.outs[l - 1] };
-            // dW += dZ^T X
-            matmul(
-                &mut grads[v.w..v.w + v.in_dim * v.out_dim],
-                &ws.grad_a,
-                Op::T,
-                input,
-                Op::N,
-                v.out_dim,
-                batch,
-                v.in_dim,
-                true,
-            );
-            super::column_sums_into(
-                &ws.grad_a,
-                batch,
-                v.out_dim,
-                &mut grads[v.b..v.b + v.out_dim],
-            );
-            if l > 0 || need_d_input {
-                // dX = dZ W
-                let w = &params[v.w..v.w + v.in_dim * v.out_dim];
-                matmul(
-                    &mut ws.grad_b,
-                    &ws.grad_a,
-                    Op::N,
-                    w,
-                    Op::N,
-                    batch,
-                    v.out_dim,
-                    v.in_dim,
-                    false,
-                );
-                std::mem::swap(&mut ws.grad_a, &mut ws.grad_b);
-            }
+        let pr = self.param_range();
+        let widest = self.layers.iter().map(|l| l.out_dim.max(l.in_dim)).max().unwrap();
+        let n_lanes = rayon::current_num_threads().max(1);
+        if ws.lanes.len() != n_lanes {
+            ws.lanes = vec![Lane::default(); n_lanes];
+        }
+        for lane in &mut ws.lanes {
+            lane.grad_a.resize(BLOCK_ROWS * widest, 0.0);
+            lane.grad_b.resize(BLOCK_ROWS * widest, 0.0);
+            lane.partial.resize(pr.len(), 0.0);
         }
         if need_d_input {
-            let n = batch * self.in_dim();
-            ws.d_input.resize(n, 0.0);
-            ws.d_input.copy_from_slice(&ws.grad_a[..n]);
+            ws.d_input.resize(batch * self.in_dim(), 0.0);
+        }
+        let d_input = RowsPtr(ws.d_input.as_mut_ptr());
+        let outs = &ws.outs;
+        let n_blocks = batch.div_ceil(BLOCK_ROWS);
+        let last = self.layers.len() - 1;
+        let out_dim = self.out_dim();
+        let in_dim = self.in_dim();
+        ws.lanes.par_iter_mut().enumerate().for_each(|(lane_id, lane)| {
+            lane.partial.fill(0.0);
+            for blk in (lane_id..n_blocks).step_by(n_lanes) {
+                let lo = blk * BLOCK_ROWS;
+                let hi = (lo + BLOCK_ROWS).min(batch);
+                let rows = hi - lo;
+                lane.grad_a[..rows * out_dim].copy_from_slice(&d_out[lo * out_dim..hi * out_dim]);
+                for l in (0..=last).rev() {
+                    let v = self.layers[l];
+                    let dz = &mut lane.grad_a[..rows * v.out_dim];
+                    if self.activated(l) {
+                        scale_by_activation_grad(dz, &outs[l][lo * v.out_dim..hi * v.out_dim], self.activation);
+                    }
+                    let input: &[f32] =
+                        if l == 0 { &x[lo * v.in_dim..hi * v.in_dim] } else { &outs[l - 1][lo * v.in_dim..hi * v.in_dim] };
+                    let (wo, bo) = (v.w - pr.start, v.b - pr.start);
+                    // dW += dZ^T X over this block's rows.
+                    matmul_serial(
+                        &mut lane.partial[wo..wo + v.in_dim * v.out_dim],
+                        dz,
+                        Op::T,
+                        input,
+                        Op::N,
+                        v.out_dim,
+                        rows,
+                        v.in_dim,
+                        true,
+                    );
+                    let db = &mut lane.partial[bo..bo + v.out_dim];
+                    for row in dz.chunks_exact(v.out_dim) {
+                        for (g, d) in db.iter_mut().zip(row) {
+                            *g += d;
+                        }
+                    }
+                    if l > 0 || need_d_input {
+                        // dX = dZ W
+                        let w = &params[v.w..v.w + v.in_dim * v.out_dim];
+                        let dx: &mut [f32] = if l == 0 {
+                            // SAFETY: this block alone writes rows [lo, hi) of d_input.
+                            unsafe { d_input.slice(lo * in_dim, hi * in_dim) }
+                        } else {
+                            &mut lane.grad_b[..rows * v.in_dim]
+                        };
+                        matmul_serial(dx, &lane.grad_a[..rows * v.out_dim], Op::N, w, Op::N, rows, v.out_dim, v.in_dim, false);
+                        if l > 0 {
+                            std::mem::swap(&mut lane.grad_a, &mut lane.grad_b);
+                        }
+                    }
+                }
+            }
+        });
+        let g = &mut grads[pr];
+        for lane in &ws.lanes {
+            for (o, p) in g.iter_mut().zip(&lane.partial) {
+                *o += p;
+            }
         }
     }
 }
 
-/// `y = act(y + bias)` row by row, in parallel over row blocks. The
-/// activation is matched once per block, so each inner loop is a plain
-/// vectorizable pass (a per-element `match` kept LLVM from vectorizing and
-/// cost more than the GEMM itself).
+/// `y = act(y + bias)` row by row. The activation is matched once, so each
+/// inner loop is a plain vectorizable pass (a per-element `match` kept LLVM
+/// from vectorizing and cost more than the GEMM itself).
 fn bias_activation(y: &mut [f32], bias: &[f32], act: Option<Activation>) {
     #[inline(always)]
-    fn pass(block: &mut [f32], bias: &[f32], f: impl Fn(f32) -> f32) {
-        for row in block.chunks_exact_mut(bias.len()) {
+    fn pass(y: &mut [f32], bias: &[f32], f: impl Fn(f32) -> f32) {
+        for row in y.chunks_exact_mut(bias.len()) {
             for (v, b) in row.iter_mut().zip(bias) {
                 *v = f(*v + b);
             }
         }
     }
-    let cols = bias.len();
-    let rows_per_task = (16384 / cols).max(1);
-    y.par_chunks_mut(rows_per_task * cols)
-        .for_each(|block| match act {
-            Some(Activation::Elu) => pass(block, bias, |x| Activation::Elu.apply(x)),
-            Some(Activation::Relu) => pass(block, bias, |x| x.max(0.0)),
-            Some(Activation::Tanh) => pass(block, bias, |x| x.tanh()),
-            None => pass(block, bias, |x| x),
-        });
+    match act {
+        Some(Activation::Elu) => pass(y, bias, |x| Activation::Elu.apply(x)),
+        Some(Activation::Relu) => pass(y, bias, |x| x.max(0.0)),
+        Some(Activation::Tanh) => pass(y, bias, |x| x.tanh()),
+        None => pass(y, bias, |x| x),
+    }
 }
 
 /// `g *= act'(y)`, the activation's derivative through its output.
@@ -256,13 +276,11 @@ fn scale_by_activation_grad(g: &mut [f32], y: &[f32], act: Activation) {
             *g *= f(*y);
         }
     }
-    g.par_chunks_mut(16384)
-        .zip(y.par_chunks(16384))
-        .for_each(|(g, y)| match act {
-            Activation::Elu => pass(g, y, |y| Activation::Elu.grad_from_output(y)),
-            Activation::Relu => pass(g, y, |y| Activation::Relu.grad_from_output(y)),
-            Activation::Tanh => pass(g, y, |y| Activation::Tanh.grad_from_output(y)),
-        });
+    match act {
+        Activation::Elu => pass(g, y, |y| Activation::Elu.grad_from_output(y)),
+        Activation::Relu => pass(g, y, |y| Activation::Relu.grad_from_output(y)),
+        Activation::Tanh => pass(g, y, |y| Activation::Tanh.grad_from_output(y)),
+    }
 }
 
 #[cfg(test)]
@@ -373,6 +391,70 @@ mod tests {
     fn relu_and_tanh_backward_match_finite_differences() {
         check_backward(Activation::Relu, false);
         check_backward(Activation::Tanh, true);
+    }
+
+    /// f64 reference backward: parameter gradients of sum(out * c).
+    fn backward_f64(mlp: &Mlp, p: &[f64], x: &[f64], c: &[f64], batch: usize, total: usize) -> Vec<f64> {
+        let mut acts = vec![x.to_vec()];
+        for l in 0..mlp.num_layers() {
+            let prev = acts.last().unwrap().clone();
+            let (wr, br, i, o) = mlp.layer_ranges(l);
+            let mut next = vec![0.0; batch * o];
+            for r in 0..batch {
+                for j in 0..o {
+                    let mut s = p[br.start + j];
+                    for k in 0..i {
+                        s += p[wr.start + j * i + k] * prev[r * i + k];
+                    }
+                    next[r * o + j] = if mlp.activated(l) { if s > 0.0 { s } else { s.exp_m1() } } else { s };
+                }
+            }
+            acts.push(next);
+        }
+        let mut g = vec![0.0; total];
+        let mut d = c.to_vec();
+        for l in (0..mlp.num_layers()).rev() {
+            let (wr, br, i, o) = mlp.layer_ranges(l);
+            if mlp.activated(l) {
+                for (dv, y) in d.iter_mut().zip(&acts[l + 1]) {
+                    *dv *= if *y > 0.0 { 1.0 } else { y + 1.0 };
+                }
+            }
+            let mut dx = vec![0.0; batch * i];
+            for r in 0..batch {
+                for j in 0..o {
+                    let dz = d[r * o + j];
+                    g[br.start + j] += dz;
+                    for k in 0..i {
+                        g[wr.start + j * i + k] += dz * acts[l][r * i + k];
+                        dx[r * i + k] += dz * p[wr.start + j * i + k];
+                    }
+                }
+            }
+            d = dx;
+        }
+        g
+    }
+
+    #[test]
+    fn blocked_backward_matches_f64_reference_across_many_blocks() {
+        // 1000 rows = several row blocks dealt over the lanes.
+        let dims = [9, 33, 17, 5];
+        let batch = 1000;
+        let mut layout = ParamLayout::default();
+        let mlp = Mlp::register(&mut layout, "net", &dims, Activation::Elu, false);
+        let params: Vec<f32> = (0..layout.total).map(|i| ((i * 37 % 101) as f32 - 50.0) * 0.004).collect();
+        let x: Vec<f32> = (0..batch * 9).map(|i| ((i * 13 % 17) as f32 - 8.0) * 0.1).collect();
+        let c: Vec<f32> = (0..batch * 5).map(|i| ((i * 7 % 19) as f32 - 9.0) * 0.01).collect();
+        let mut ws = mlp.workspace(batch);
+        mlp.forward(&params, &x, batch, &mut ws);
+        let mut grads = vec![0.0f32; layout.total];
+        mlp.backward(&params, &mut grads, &x, batch, &mut ws, &c, false);
+        let f = |v: &[f32]| v.iter().map(|&a| a as f64).collect::<Vec<f64>>();
+        let want = backward_f64(&mlp, &f(&params), &f(&x), &f(&c), batch, layout.total);
+        for (i, (g, w)) in grads.iter().zip(&want).enumerate() {
+            assert!((*g as f64 - w).abs() < 1e-3 * (1.0 + w.abs()), "param {i}: {g} vs {w}");
+        }
     }
 
     #[test]
