@@ -5,15 +5,19 @@
 CARGO ?= cargo
 RUN_DIR ?= runs/main-$(shell date +%Y%m%d-%H%M%S)
 
-.PHONY: build run test bench lint
+.PHONY: setup build run test bench lint
 
-build:
+# MuJoCo 3.17.0 into third_party/ (idempotent; see scripts/setup-mujoco.sh).
+setup:
+	./scripts/setup-mujoco.sh
+
+build: setup
 	$(CARGO) build --release --locked
 
 run: build
 	./target/release/randpol train --preset pendulum-randpol --out $(RUN_DIR)
 
-test:
+test: setup
 	$(CARGO) test --release --locked --workspace
 
 bench: build

@@ -1,0 +1,22 @@
+//! The Unitree Go2 on MuJoCo 3.17: the robot model (`assets/go2.xml`,
+//! written for this project from published physical data) and the names,
+//! joint orders and per-joint constants the velocity-tracking task uses.
+//!
+//! Linking: MuJoCo's shared library lives in `third_party/mujoco-3.17.0/lib`,
+//! which `make setup` (`scripts/setup-mujoco.sh`) fills. This crate's build
+//! script refuses to build without it (saying to run `make setup`) and puts
+//! it on the library search path; `.cargo/config.toml` records an rpath, so
+//! binaries run without `LD_LIBRARY_PATH`. The linker script in
+//! `mujoco-link/` explains why mujoco-rs is pointed there.
+
+pub mod model;
+
+pub use model::{
+    DEFAULT_POSE, GO2_XML, Go2Ids, Go2Model, JOINT_IDS_MAP, LEGS, NUM_JOINTS, NUM_LEGS,
+    TORQUE_LIMITS, names,
+};
+/// Re-exported so dependents use exactly the mujoco-rs this crate links.
+pub use mujoco_rs;
+
+#[cfg(test)]
+mod tests;
