@@ -17,6 +17,9 @@ pub enum BenchCommand {
         /// Envs per rollout (the paper: 4096).
         #[arg(long, default_value_t = 4096)]
         envs: usize,
+        /// Worker threads (default: one per core).
+        #[arg(long)]
+        threads: Option<usize>,
         /// Print one JSON object instead of the table.
         #[arg(long)]
         json: bool,
@@ -44,8 +47,15 @@ pub fn run(cmd: BenchCommand) -> Result<()> {
         BenchCommand::Learn {
             iterations,
             envs,
+            threads,
             json,
         } => {
+            if let Some(t) = threads {
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(t)
+                    .build_global()
+                    .map_err(|e| anyhow::anyhow!("cannot start {t} worker threads: {e}"))?;
+            }
             let threads = rayon::current_num_threads();
             let ppo = one("go2-ppo-paper", envs, iterations)?;
             let randpol = one("go2-randpol-paper", envs, iterations)?;

@@ -34,17 +34,48 @@ pub enum Op {
 ///
 /// With `Op::N`, `a` is stored `[m, k]`; with `Op::T` it is stored `[k, m]`.
 /// Likewise `b` is `[k, n]` or, transposed, `[n, k]`.
-pub fn matmul(c: &mut [f32], a: &[f32], op_a: Op, b: &[f32], op_b: Op, m: usize, k: usize, n: usize, accumulate: bool) {
+pub fn matmul(
+    c: &mut [f32],
+    a: &[f32],
+    op_a: Op,
+    b: &[f32],
+    op_b: Op,
+    m: usize,
+    k: usize,
+    n: usize,
+    accumulate: bool,
+) {
     // Threads cost more than they save on tiny products (the per-step policy
     // pass of a small env batch, the 12-wide readouts of a cache-sized chunk).
     let t = threads();
     let parallel = t > 1 && m * n * k >= 1 << 21;
-    matmul_with(c, a, op_a, b, op_b, m, k, n, accumulate, parallel.then_some(t));
+    matmul_with(
+        c,
+        a,
+        op_a,
+        b,
+        op_b,
+        m,
+        k,
+        n,
+        accumulate,
+        parallel.then_some(t),
+    );
 }
 
 /// [`matmul`] on the calling thread only, for callers that parallelize
 /// over row blocks themselves.
-pub fn matmul_serial(c: &mut [f32], a: &[f32], op_a: Op, b: &[f32], op_b: Op, m: usize, k: usize, n: usize, accumulate: bool) {
+pub fn matmul_serial(
+    c: &mut [f32],
+    a: &[f32],
+    op_a: Op,
+    b: &[f32],
+    op_b: Op,
+    m: usize,
+    k: usize,
+    n: usize,
+    accumulate: bool,
+) {
     matmul_with(c, a, op_a, b, op_b, m, k, n, accumulate, None);
 }
 
