@@ -7,8 +7,13 @@
 //! The entropy term does not depend on the sample (the std is
 //! state-independent), so its gradient is added once per minibatch by the update.
 
+use crate::nn::gaussian::HALF_LN_2PI;
+#[cfg(test)]
 use crate::nn::DiagGaussian;
 use crate::storage::RolloutStorage;
+
+/// Widest action space the loss handles without allocating (the Go2 has 12).
+pub const MAX_ACTION_DIM: usize = 64;
 
 #[derive(Debug, Clone, Copy)]
 pub struct LossCoefs {
@@ -56,15 +61,37 @@ pub fn chunk_loss_grads(
     d_std: &mut [f64],
 ) -> LossSums {
     let a_dim = std.len();
+    assert!(a_dim <= MAX_ACTION_DIM, "at most {MAX_ACTION_DIM} action dimensions");
     let mut sums = LossSums::default();
     let eps = c.clip_param;
+    // Everything that depends on the new std alone is computed once per
+    // chunk; the per-sample work is then free of logarithms. The old std's
+    // log-sum is recomputed only when it changes from one sample to the next
+    // (it is the same for a whole rollout, the std being state-independent).
+    let mut inv_var = [0.0f32; MAX_ACTION_DIM];
+    let mut inv_std = [0.0f32; MAX_ACTION_DIM];
+    let mut sum_ln_std = 0.0f32;
+    for j in 0..a_dim {
+        inv_std[j] = 1.0 / std[j];
+        inv_var[j] = inv_std[j] * inv_std[j];
+        sum_ln_std += std[j].ln();
+    }
+    let log_norm = sum_ln_std + a_dim as f32 * HALF_LN_2PI;
+    let mut cached_sigma_old = [f32::NAN; MAX_ACTION_DIM];
+    let mut cached_sum_ln_old = 0.0f32;
+    let mut d_std_local = [0.0f32; MAX_ACTION_DIM];
     for (r, &s) in idx.iter().enumerate() {
         let s = s as usize;
         let mu_r = &mu[r * a_dim..(r + 1) * a_dim];
         let act = &st.actions[s * a_dim..(s + 1) * a_dim];
         let mu_old = &st.mu[s * a_dim..(s + 1) * a_dim];
         let sigma_old = &st.sigma[s * a_dim..(s + 1) * a_dim];
-        let logp = DiagGaussian::log_prob(mu_r, std, act);
+        let mut sq = 0.0f32;
+        for j in 0..a_dim {
+            let z = act[j] - mu_r[j];
+            sq += z * z * inv_var[j];
+        }
+        let logp = -0.5 * sq - log_norm;
         let ratio = (logp - st.log_probs[s]).exp();
         let adv = st.advantages[s];
         let clipped_ratio = ratio.clamp(1.0 - eps, 1.0 + eps);
@@ -78,18 +105,23 @@ pub fn chunk_loss_grads(
         // that branch is flat in r outside [1-eps, 1+eps]. Inside, both
         // branches coincide, so the gradient is -A r either way.
         let active = unclipped >= clipped || (ratio >= 1.0 - eps && ratio <= 1.0 + eps);
-        let d_logp = if active {
-            -adv * ratio * c.inv_batch
-        } else {
-            0.0
-        };
+        let d_logp = if active { -adv * ratio * c.inv_batch } else { 0.0 };
         for j in 0..a_dim {
             let diff = act[j] - mu_r[j];
-            let inv_var = 1.0 / (std[j] * std[j]);
-            d_mu[r * a_dim + j] = d_logp * diff * inv_var;
-            d_std[j] += (d_logp * (diff * diff * inv_var / std[j] - 1.0 / std[j])) as f64;
+            d_mu[r * a_dim + j] = d_logp * diff * inv_var[j];
+            d_std_local[j] += d_logp * (diff * diff * inv_var[j] - 1.0) * inv_std[j];
         }
-        sums.kl += DiagGaussian::kl(mu_old, sigma_old, mu_r, std) as f64;
+        // KL(old || new) = sum ln(s_new / s_old) + (s_old^2 + (mu_old - mu_new)^2) / (2 s_new^2) - 1/2
+        if sigma_old != &cached_sigma_old[..a_dim] {
+            cached_sigma_old[..a_dim].copy_from_slice(sigma_old);
+            cached_sum_ln_old = sigma_old.iter().map(|x| x.ln()).sum();
+        }
+        let mut kl_q = 0.0f32;
+        for j in 0..a_dim {
+            let d = mu_old[j] - mu_r[j];
+            kl_q += (sigma_old[j] * sigma_old[j] + d * d) * inv_var[j];
+        }
+        sums.kl += (sum_ln_std - cached_sum_ln_old + 0.5 * kl_q - 0.5 * a_dim as f32) as f64;
 
         let ret = st.returns[s];
         let v_new = v[r];
@@ -111,6 +143,9 @@ pub fn chunk_loss_grads(
             d_v[r] = 2.0 * (v_new - ret) * scale;
         }
         sums.n += 1;
+    }
+    for j in 0..a_dim {
+        d_std[j] += d_std_local[j] as f64;
     }
     sums
 }

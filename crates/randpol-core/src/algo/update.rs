@@ -86,6 +86,13 @@ impl PpoUpdate {
         self.perm.extend(0..total as u32);
         self.perm.shuffle(&mut self.shuffle_rng);
         self.perm.truncate(mb * cfg.num_mini_batches);
+        // The loss is a mean over each minibatch, so the order inside one does
+        // not change the math; visiting its samples in storage order turns
+        // RANDPOL's random feature reads into a forward sweep the hardware
+        // prefetcher follows.
+        for chunk in self.perm.chunks_mut(mb) {
+            chunk.sort_unstable();
+        }
 
         let coefs = LossCoefs {
             clip_param: cfg.clip_param as f32,
