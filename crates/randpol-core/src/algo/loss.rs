@@ -7,9 +7,9 @@
 //! The entropy term does not depend on the sample (the std is
 //! state-independent), so its gradient is added once per minibatch by the update.
 
-use crate::nn::gaussian::HALF_LN_2PI;
 #[cfg(test)]
 use crate::nn::DiagGaussian;
+use crate::nn::gaussian::HALF_LN_2PI;
 use crate::storage::RolloutStorage;
 
 /// Widest action space the loss handles without allocating (the Go2 has 12).
@@ -61,7 +61,10 @@ pub fn chunk_loss_grads(
     d_std: &mut [f64],
 ) -> LossSums {
     let a_dim = std.len();
-    assert!(a_dim <= MAX_ACTION_DIM, "at most {MAX_ACTION_DIM} action dimensions");
+    assert!(
+        a_dim <= MAX_ACTION_DIM,
+        "at most {MAX_ACTION_DIM} action dimensions"
+    );
     let mut sums = LossSums::default();
     let eps = c.clip_param;
     // Everything that depends on the new std alone is computed once per
@@ -105,7 +108,11 @@ pub fn chunk_loss_grads(
         // that branch is flat in r outside [1-eps, 1+eps]. Inside, both
         // branches coincide, so the gradient is -A r either way.
         let active = unclipped >= clipped || (ratio >= 1.0 - eps && ratio <= 1.0 + eps);
-        let d_logp = if active { -adv * ratio * c.inv_batch } else { 0.0 };
+        let d_logp = if active {
+            -adv * ratio * c.inv_batch
+        } else {
+            0.0
+        };
         for j in 0..a_dim {
             let diff = act[j] - mu_r[j];
             d_mu[r * a_dim + j] = d_logp * diff * inv_var[j];
