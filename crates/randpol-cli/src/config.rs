@@ -65,6 +65,26 @@ fn parse_value(raw: &str) -> toml::Value {
     }
 }
 
+/// The dotted path of the first key called `name` in `table`.
+fn find_key(table: &toml::Table, name: &str, prefix: &str) -> Option<String> {
+    for (k, v) in table {
+        let path = if prefix.is_empty() {
+            k.clone()
+        } else {
+            format!("{prefix}.{k}")
+        };
+        if k == name {
+            return Some(path);
+        }
+        if let Some(t) = v.as_table()
+            && let Some(found) = find_key(t, name, &path)
+        {
+            return Some(found);
+        }
+    }
+    None
+}
+
 /// Applies `key.path=value` to a parsed config table.
 pub fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<()> {
     let (key, raw) = assignment.split_once('=').ok_or_else(|| {
@@ -99,9 +119,21 @@ impl TrainConfig {
         for o in overrides {
             apply_override(&mut table, o)?;
         }
+        let located = table.clone();
         let cfg: TrainConfig = toml::Value::Table(table)
             .try_into()
-            .map_err(|e: toml::de::Error| anyhow!("{origin}: {}", e.message().trim()))
+            .map_err(|e: toml::de::Error| {
+                let msg = e.message().trim().to_string();
+                // serde names an unknown field but not its section; find it.
+                let path = msg
+                    .strip_prefix("unknown field `")
+                    .and_then(|r| r.split('`').next())
+                    .and_then(|name| find_key(&located, name, ""));
+                match path {
+                    Some(p) => anyhow!("{origin}: unknown key `{p}`: {msg}"),
+                    None => anyhow!("{origin}: {msg}"),
+                }
+            })
             .with_context(|| {
                 if overrides.is_empty() {
                     "invalid config".to_string()
@@ -186,7 +218,10 @@ mod tests {
         )
         .unwrap_err();
         let msg = format!("{e:#}");
-        assert!(msg.contains("learning_rat"), "{msg}");
+        assert!(
+            msg.contains("unknown key `algorithm.learning_rat`"),
+            "{msg}"
+        );
         let e =
             TrainConfig::load(Some("pendulum-ppo"), None, &["task.num_env=3".into()]).unwrap_err();
         assert!(format!("{e:#}").contains("num_env"), "{e:#}");
