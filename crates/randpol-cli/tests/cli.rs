@@ -99,3 +99,17 @@ fn train_writes_a_run_directory_and_resumes_it() {
     let csv = std::fs::read_to_string(out.join("metrics.csv")).unwrap();
     assert_eq!(csv.lines().count(), 7, "{csv}");
 }
+
+#[test]
+fn bench_learn_prints_the_json_fields() {
+    let (ok, out, err) = randpol(&["bench", "learn", "--envs", "64", "--iterations", "1", "--json"]);
+    assert!(ok, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    for key in ["seconds_per_iter", "us_per_sample"] {
+        assert!(v["ppo"][key].as_f64().unwrap() > 0.0, "{out}");
+        assert!(v["randpol"][key].as_f64().unwrap() > 0.0, "{out}");
+    }
+    assert!(v["ratio_per_sample"].as_f64().unwrap() > 0.0);
+    assert_eq!(v["ppo"]["samples_per_iter"], 64 * 24);
+    assert_eq!(v["randpol"]["samples_per_iter"], 64 * 50);
+}
