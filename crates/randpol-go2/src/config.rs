@@ -1,0 +1,385 @@
+//! Configuration of the Go2 velocity-tracking task. Every default is the
+//! number SPEC.md section 2 pins (Unitree RL Lab's `Unitree-Go2-Velocity`
+//! with the paper's command ranges).
+//!
+//! Unknown keys are rejected at every level so that a misspelt option fails
+//! loudly instead of silently keeping its default.
+
+use std::f64::consts::PI;
+
+use serde::{Deserialize, Serialize};
+
+/// A closed interval `[lo, hi]`, written as a two-element array.
+pub type Range = [f64; 2];
+
+/// Which ground the robot walks on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TaskVariant {
+    /// A plane, no terrain curriculum.
+    Flat,
+    /// The paper's heightfield terrain with its curriculum (not built yet).
+    Rough,
+}
+
+/// The whole task configuration.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Go2TaskConfig {
+    /// Robots stepped together.
+    pub num_envs: usize,
+    pub variant: TaskVariant,
+    /// Episode length; the step count is `ceil(episode_length_s / step_dt)`.
+    pub episode_length_s: f64,
+    /// Physics steps (of the model's 0.005 s) per policy step.
+    pub decimation: usize,
+    /// Joint target = `action_scale * a + default pose`.
+    pub action_scale: f64,
+    /// PD stiffness (N m / rad), applied at every physics step.
+    pub kp: f64,
+    /// PD damping (N m s / rad).
+    pub kd: f64,
+    /// Also clip each torque to Unitree's Go2HV torque-speed curve
+    /// (go2-task-sources.md A5): below 13.5 rad/s the limit is 20.2 N m when
+    /// torque and velocity point the same way and 23.4 N m when they oppose;
+    /// above, it falls linearly to 0 at 30 rad/s. The motor limits
+    /// (23.7 / 45.43 N m) always apply as well.
+    pub torque_speed_curve: bool,
+    /// Uniform additive noise on the policy observation (the critic's never
+    /// has any).
+    pub observation_noise: bool,
+    /// Worker threads for stepping; 0 = rayon's default (one per core).
+    pub threads: usize,
+    pub commands: CommandConfig,
+    pub rewards: RewardWeights,
+    pub randomization: RandomizationConfig,
+}
+
+impl Default for Go2TaskConfig {
+    fn default() -> Self {
+        Self {
+            num_envs: 4096,
+            variant: TaskVariant::Flat,
+            episode_length_s: 20.0,
+            decimation: 4,
+            action_scale: 0.25,
+            kp: 25.0,
+            kd: 0.5,
+            torque_speed_curve: false,
+            observation_noise: true,
+            threads: 0,
+            commands: CommandConfig::default(),
+            rewards: RewardWeights::default(),
+            randomization: RandomizationConfig::default(),
+        }
+    }
+}
+
+/// Velocity commands `(vx, vy = 0, wz)` in the base frame and their
+/// promotion curriculum.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CommandConfig {
+    /// Each env draws a new command this often (and at every reset).
+    pub resampling_time_s: f64,
+    /// Probability that a draw makes the env a standing one (command
+    /// exactly zero until its next draw).
+    pub standing_fraction: f64,
+    /// Forward-velocity range (m/s) at the start.
+    pub lin_vel_x_init: Range,
+    /// The widest the curriculum may make it.
+    pub lin_vel_x_limit: Range,
+    /// Yaw-rate range (rad/s) at the start.
+    pub ang_vel_z_init: Range,
+    pub ang_vel_z_limit: Range,
+    /// Whether the ranges widen at all.
+    pub curriculum: bool,
+    /// Widening per promotion, on both ends (clamped to the limit).
+    pub curriculum_step: f64,
+    /// Promote when a tracking term's episode average exceeds this fraction
+    /// of its weight.
+    pub promotion_threshold: f64,
+    /// The check runs once per this many policy steps of the whole batch.
+    pub curriculum_interval_steps: usize,
+}
+
+impl Default for CommandConfig {
+    fn default() -> Self {
+        Self {
+            resampling_time_s: 10.0,
+            standing_fraction: 0.1,
+            lin_vel_x_init: [0.0, 0.2],
+            lin_vel_x_limit: [0.0, 1.0],
+            ang_vel_z_init: [-0.2, 0.2],
+            ang_vel_z_limit: [-1.0, 1.0],
+            curriculum: true,
+            curriculum_step: 0.1,
+            promotion_threshold: 0.8,
+            curriculum_interval_steps: 1000,
+        }
+    }
+}
+
+/// Weights of the 16 reward terms (go2-task-sources.md table A6). Each term
+/// adds `func * weight * step_dt`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RewardWeights {
+    pub track_lin_vel_xy: f64,
+    pub track_ang_vel_z: f64,
+    pub base_linear_velocity: f64,
+    pub base_angular_velocity: f64,
+    pub joint_vel: f64,
+    pub joint_acc: f64,
+    pub joint_torques: f64,
+    pub action_rate: f64,
+    pub dof_pos_limits: f64,
+    pub energy: f64,
+    pub flat_orientation_l2: f64,
+    pub joint_pos: f64,
+    pub feet_air_time: f64,
+    pub air_time_variance: f64,
+    pub feet_slide: f64,
+    pub undesired_contacts: f64,
+}
+
+impl Default for RewardWeights {
+    fn default() -> Self {
+        Self {
+            track_lin_vel_xy: 1.5,
+            track_ang_vel_z: 0.75,
+            base_linear_velocity: -2.0,
+            base_angular_velocity: -0.05,
+            joint_vel: -0.001,
+            joint_acc: -2.5e-7,
+            joint_torques: -2e-4,
+            action_rate: -0.1,
+            dof_pos_limits: -10.0,
+            energy: -2e-5,
+            flat_orientation_l2: -2.5,
+            joint_pos: -0.7,
+            feet_air_time: 0.1,
+            air_time_variance: -1.0,
+            feet_slide: -0.1,
+            undesired_contacts: -1.0,
+        }
+    }
+}
+
+impl RewardWeights {
+    /// The weights in [`crate::rewards::REWARD_TERMS`] order.
+    pub fn as_array(&self) -> [f64; crate::rewards::NUM_TERMS] {
+        [
+            self.track_lin_vel_xy,
+            self.track_ang_vel_z,
+            self.base_linear_velocity,
+            self.base_angular_velocity,
+            self.joint_vel,
+            self.joint_acc,
+            self.joint_torques,
+            self.action_rate,
+            self.dof_pos_limits,
+            self.energy,
+            self.flat_orientation_l2,
+            self.joint_pos,
+            self.feet_air_time,
+            self.air_time_variance,
+            self.feet_slide,
+            self.undesired_contacts,
+        ]
+    }
+}
+
+/// Domain randomization, simulation only; each part switches on its own.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RandomizationConfig {
+    /// Robot geoms' sliding friction (the floor's is irrelevant: robot
+    /// geoms have contact priority).
+    pub friction: bool,
+    pub friction_range: Range,
+    /// Restitution, mapped onto the contact's solref damping ratio (see
+    /// `env::restitution_to_dampratio`).
+    pub restitution: bool,
+    pub restitution_range: Range,
+    /// Mass added to the base body (kg); its inertia scales with it.
+    pub base_mass: bool,
+    pub base_mass_add_range: Range,
+    /// Model copies that carry the model-field draws; env `i` uses bucket
+    /// `i % model_buckets`. Isaac Lab draws 64 materials.
+    pub model_buckets: usize,
+    /// Reset base position offset in x and y (m) and yaw (rad).
+    pub reset_pose: bool,
+    pub reset_xy_range: Range,
+    pub reset_yaw_range: Range,
+    /// Reset joint velocities (rad/s).
+    pub reset_joint_vel: bool,
+    pub reset_joint_vel_range: Range,
+    /// Pushes: every U(interval) s per env, add U(velocity) m/s to the base's
+    /// world x and y velocity.
+    pub push: bool,
+    pub push_interval_s: Range,
+    pub push_velocity_range: Range,
+}
+
+impl Default for RandomizationConfig {
+    fn default() -> Self {
+        Self {
+            friction: true,
+            friction_range: [0.3, 1.2],
+            restitution: true,
+            restitution_range: [0.0, 0.15],
+            base_mass: true,
+            base_mass_add_range: [-1.0, 3.0],
+            model_buckets: 64,
+            reset_pose: true,
+            reset_xy_range: [-0.5, 0.5],
+            reset_yaw_range: [-PI, PI],
+            reset_joint_vel: true,
+            reset_joint_vel_range: [-1.0, 1.0],
+            push: true,
+            push_interval_s: [5.0, 10.0],
+            push_velocity_range: [-0.5, 0.5],
+        }
+    }
+}
+
+impl RandomizationConfig {
+    /// Whether any randomized quantity lives in the model (needs buckets).
+    pub fn touches_model(&self) -> bool {
+        self.friction || self.restitution || self.base_mass
+    }
+}
+
+fn finite(key: &str, v: f64) -> Result<(), String> {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(format!("go2 config: {key} must be finite, got {v}"))
+    }
+}
+
+fn range(key: &str, r: Range) -> Result<(), String> {
+    finite(key, r[0])?;
+    finite(key, r[1])?;
+    if r[0] > r[1] {
+        return Err(format!(
+            "go2 config: {key} must be [lo, hi] with lo <= hi, got {r:?}"
+        ));
+    }
+    Ok(())
+}
+
+fn within(key: &str, inner: Range, outer_key: &str, outer: Range) -> Result<(), String> {
+    if inner[0] < outer[0] || inner[1] > outer[1] {
+        return Err(format!(
+            "go2 config: {key} {inner:?} must lie inside {outer_key} {outer:?}"
+        ));
+    }
+    Ok(())
+}
+
+impl Go2TaskConfig {
+    /// The policy step (s) for the model's physics step `physics_dt`.
+    pub fn step_dt(&self, physics_dt: f64) -> f64 {
+        physics_dt * self.decimation as f64
+    }
+
+    /// Checks every value that would make the task meaningless; the error
+    /// names the offending key.
+    pub fn validate(&self) -> Result<(), String> {
+        if self.num_envs == 0 {
+            return Err("go2 config: num_envs must be at least 1".into());
+        }
+        finite("episode_length_s", self.episode_length_s)?;
+        if self.episode_length_s <= 0.0 {
+            return Err("go2 config: episode_length_s must be positive".into());
+        }
+        if self.decimation == 0 {
+            return Err("go2 config: decimation must be at least 1".into());
+        }
+        finite("action_scale", self.action_scale)?;
+        for (k, v) in [("kp", self.kp), ("kd", self.kd)] {
+            finite(k, v)?;
+            if v < 0.0 {
+                return Err(format!("go2 config: {k} must be >= 0, got {v}"));
+            }
+        }
+
+        let c = &self.commands;
+        finite("commands.resampling_time_s", c.resampling_time_s)?;
+        if c.resampling_time_s <= 0.0 {
+            return Err("go2 config: commands.resampling_time_s must be positive".into());
+        }
+        if !(0.0..=1.0).contains(&c.standing_fraction) {
+            return Err(format!(
+                "go2 config: commands.standing_fraction must be in [0, 1], got {}",
+                c.standing_fraction
+            ));
+        }
+        range("commands.lin_vel_x_init", c.lin_vel_x_init)?;
+        range("commands.lin_vel_x_limit", c.lin_vel_x_limit)?;
+        range("commands.ang_vel_z_init", c.ang_vel_z_init)?;
+        range("commands.ang_vel_z_limit", c.ang_vel_z_limit)?;
+        within(
+            "commands.lin_vel_x_init",
+            c.lin_vel_x_init,
+            "commands.lin_vel_x_limit",
+            c.lin_vel_x_limit,
+        )?;
+        within(
+            "commands.ang_vel_z_init",
+            c.ang_vel_z_init,
+            "commands.ang_vel_z_limit",
+            c.ang_vel_z_limit,
+        )?;
+        finite("commands.curriculum_step", c.curriculum_step)?;
+        if c.curriculum_step < 0.0 {
+            return Err("go2 config: commands.curriculum_step must be >= 0".into());
+        }
+        finite("commands.promotion_threshold", c.promotion_threshold)?;
+        if c.curriculum_interval_steps == 0 {
+            return Err("go2 config: commands.curriculum_interval_steps must be at least 1".into());
+        }
+
+        let names = crate::rewards::REWARD_TERMS;
+        for (name, w) in names.iter().zip(self.rewards.as_array()) {
+            finite(&format!("rewards.{name}"), w)?;
+        }
+
+        let r = &self.randomization;
+        range("randomization.friction_range", r.friction_range)?;
+        if r.friction_range[0] <= 0.0 {
+            return Err("go2 config: randomization.friction_range must be positive".into());
+        }
+        range("randomization.restitution_range", r.restitution_range)?;
+        if r.restitution_range[0] < 0.0 || r.restitution_range[1] >= 1.0 {
+            return Err(format!(
+                "go2 config: randomization.restitution_range must lie in [0, 1), got {:?}",
+                r.restitution_range
+            ));
+        }
+        range("randomization.base_mass_add_range", r.base_mass_add_range)?;
+        if r.base_mass_add_range[0] <= -6.0 {
+            return Err(
+                "go2 config: randomization.base_mass_add_range would leave the base without mass"
+                    .into(),
+            );
+        }
+        if r.model_buckets == 0 {
+            return Err("go2 config: randomization.model_buckets must be at least 1".into());
+        }
+        range("randomization.reset_xy_range", r.reset_xy_range)?;
+        range("randomization.reset_yaw_range", r.reset_yaw_range)?;
+        range(
+            "randomization.reset_joint_vel_range",
+            r.reset_joint_vel_range,
+        )?;
+        range("randomization.push_interval_s", r.push_interval_s)?;
+        if r.push_interval_s[0] <= 0.0 {
+            return Err("go2 config: randomization.push_interval_s must be positive".into());
+        }
+        range("randomization.push_velocity_range", r.push_velocity_range)?;
+        Ok(())
+    }
+}
