@@ -40,6 +40,14 @@ pub const PRESETS: &[(&str, &str)] = &[
         "go2-randpol-paper",
         include_str!("../../../configs/go2-randpol-paper.toml"),
     ),
+    (
+        "go2-ppo-flat",
+        include_str!("../../../configs/go2-ppo-flat.toml"),
+    ),
+    (
+        "go2-randpol-flat",
+        include_str!("../../../configs/go2-randpol-flat.toml"),
+    ),
 ];
 
 pub fn preset_text(name: &str) -> Result<&'static str> {

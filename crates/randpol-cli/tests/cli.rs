@@ -102,7 +102,15 @@ fn train_writes_a_run_directory_and_resumes_it() {
 
 #[test]
 fn bench_learn_prints_the_json_fields() {
-    let (ok, out, err) = randpol(&["bench", "learn", "--envs", "64", "--iterations", "1", "--json"]);
+    let (ok, out, err) = randpol(&[
+        "bench",
+        "learn",
+        "--envs",
+        "64",
+        "--iterations",
+        "1",
+        "--json",
+    ]);
     assert!(ok, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     for key in ["seconds_per_iter", "us_per_sample"] {
@@ -112,4 +120,37 @@ fn bench_learn_prints_the_json_fields() {
     assert!(v["ratio_per_sample"].as_f64().unwrap() > 0.0);
     assert_eq!(v["ppo"]["samples_per_iter"], 64 * 24);
     assert_eq!(v["randpol"]["samples_per_iter"], 64 * 50);
+}
+
+#[test]
+fn the_flat_go2_task_trains_end_to_end_on_mujoco() {
+    let dir = common::temp_dir("go2");
+    let out = dir.join("run");
+    let (ok, stdout, err) = randpol(&[
+        "train",
+        "--preset",
+        "go2-randpol-flat",
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        "task.num_envs=16",
+        "--set",
+        "runner.max_iterations=2",
+        "--set",
+        "algorithm.num_steps_per_env=8",
+    ]);
+    assert!(ok, "{err}");
+    assert!(stdout.contains("5,225"), "{stdout}");
+    let csv = std::fs::read_to_string(out.join("metrics.csv")).unwrap();
+    let header = csv.lines().next().unwrap();
+    assert!(header.contains("Curriculum/lin_vel_x_max"), "{header}");
+    // The paper presets name the rough variant, which is refused clearly until it exists.
+    let (ok, _, err) = randpol(&[
+        "train",
+        "--preset",
+        "go2-randpol-paper",
+        "--out",
+        dir.join("rough").to_str().unwrap(),
+    ]);
+    assert!(!ok && err.contains("rough"), "{err}");
 }

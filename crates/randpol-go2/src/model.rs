@@ -22,6 +22,10 @@ use mujoco_rs::prelude::*;
 
 /// The MJCF, compiled into the binary so a model never depends on the
 /// working directory or an install location.
+/// The physics step of `assets/go2.xml` (s), known without loading the model
+/// (a test checks it against the compiled model).
+pub const PHYSICS_DT: f64 = 0.005;
+
 pub const GO2_XML: &str = include_str!("../assets/go2.xml");
 
 /// Actuated joints.

@@ -283,3 +283,9 @@ fn a_broken_mjcf_is_an_error_not_a_panic() {
     let err = Go2Model::from_xml_str("<mujoco><worldbody><body></mujoco>").unwrap_err();
     assert!(err.contains("could not compile"), "{err}");
 }
+
+#[test]
+fn physics_dt_constant_matches_the_model() {
+    let m = crate::Go2Model::load().unwrap();
+    assert_eq!(m.model.opt().timestep, crate::model::PHYSICS_DT);
+}
