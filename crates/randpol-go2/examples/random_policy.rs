@@ -26,9 +26,9 @@ fn main() {
         }
         env.step(&actions);
         let b = env.buffers();
-        for e in 0..256 {
-            if first_end[e] == 0 && (b.terminated[e] != 0 || b.truncated[e] != 0) {
-                first_end[e] = t;
+        for (e, end) in first_end.iter_mut().enumerate() {
+            if *end == 0 && (b.terminated[e] != 0 || b.truncated[e] != 0) {
+                *end = t;
             }
         }
     }
