@@ -45,6 +45,18 @@ struct Lane {
     grad_b: Vec<f32>,
     /// This lane's weight and bias gradients over the MLP's parameter range.
     partial: Vec<f32>,
+    /// Per layer, the transposed weight gradient `[in, out]` for layers that
+    /// accumulate it that way (see [`transposed_weight_grad`]); empty otherwise.
+    dw_t: Vec<Vec<f32>>,
+}
+
+/// Whether layer `in -> out` accumulates `dW^T = X^T dZ` instead of
+/// `dW = dZ^T X`. For the narrow-input first layer (45 -> 512) the `gemm`
+/// crate runs the transposed orientation about 1.7x faster (4.6-5.2 ms
+/// against 7-10 ms per 24,576 rows on 2 cores, `examples/block_probe.rs`);
+/// for the other PPO layers the direct one is faster.
+fn transposed_weight_grad(in_dim: usize, out_dim: usize) -> bool {
+    in_dim < out_dim
 }
 
 /// Per-layer outputs kept for the backward pass, sized for a maximum batch.
@@ -249,6 +261,15 @@ impl Mlp {
             lane.grad_a.resize(BLOCK_ROWS * widest, 0.0);
             lane.grad_b.resize(BLOCK_ROWS * widest, 0.0);
             lane.partial.resize(pr.len(), 0.0);
+            lane.dw_t.resize(self.layers.len(), Vec::new());
+            for (l, v) in self.layers.iter().enumerate() {
+                let n = if transposed_weight_grad(v.in_dim, v.out_dim) {
+                    v.in_dim * v.out_dim
+                } else {
+                    0
+                };
+                lane.dw_t[l].resize(n, 0.0);
+            }
         }
         if need_d_input {
             ws.d_input.resize(batch * self.in_dim(), 0.0);
@@ -264,6 +285,9 @@ impl Mlp {
             .enumerate()
             .for_each(|(lane_id, lane)| {
                 lane.partial.fill(0.0);
+                for d in &mut lane.dw_t {
+                    d.fill(0.0);
+                }
                 for blk in (lane_id..n_blocks).step_by(n_lanes) {
                     let lo = blk * BLOCK_ROWS;
                     let hi = (lo + BLOCK_ROWS).min(batch);
@@ -286,18 +310,33 @@ impl Mlp {
                             &outs[l - 1][lo * v.in_dim..hi * v.in_dim]
                         };
                         let (wo, bo) = (v.w - pr.start, v.b - pr.start);
-                        // dW += dZ^T X over this block's rows.
-                        matmul_serial(
-                            &mut lane.partial[wo..wo + v.in_dim * v.out_dim],
-                            dz,
-                            Op::T,
-                            input,
-                            Op::N,
-                            v.out_dim,
-                            rows,
-                            v.in_dim,
-                            true,
-                        );
+                        if transposed_weight_grad(v.in_dim, v.out_dim) {
+                            // dW^T += X^T dZ over this block's rows.
+                            matmul_serial(
+                                &mut lane.dw_t[l],
+                                input,
+                                Op::T,
+                                dz,
+                                Op::N,
+                                v.in_dim,
+                                rows,
+                                v.out_dim,
+                                true,
+                            );
+                        } else {
+                            // dW += dZ^T X over this block's rows.
+                            matmul_serial(
+                                &mut lane.partial[wo..wo + v.in_dim * v.out_dim],
+                                dz,
+                                Op::T,
+                                input,
+                                Op::N,
+                                v.out_dim,
+                                rows,
+                                v.in_dim,
+                                true,
+                            );
+                        }
                         let db = &mut lane.partial[bo..bo + v.out_dim];
                         for row in dz.chunks_exact(v.out_dim) {
                             for (g, d) in db.iter_mut().zip(row) {
@@ -326,6 +365,17 @@ impl Mlp {
                             );
                             if l > 0 {
                                 std::mem::swap(&mut lane.grad_a, &mut lane.grad_b);
+                            }
+                        }
+                    }
+                }
+                for (l, v) in self.layers.iter().enumerate() {
+                    if transposed_weight_grad(v.in_dim, v.out_dim) {
+                        let wo = v.w - pr.start;
+                        let dst = &mut lane.partial[wo..wo + v.in_dim * v.out_dim];
+                        for i in 0..v.in_dim {
+                            for o in 0..v.out_dim {
+                                dst[o * v.in_dim + i] += lane.dw_t[l][i * v.out_dim + o];
                             }
                         }
                     }
