@@ -297,19 +297,22 @@ impl Mlp {
                     for l in (0..=last).rev() {
                         let v = self.layers[l];
                         let dz = &mut lane.grad_a[..rows * v.out_dim];
-                        if self.activated(l) {
-                            scale_by_activation_grad(
-                                dz,
-                                &outs[l][lo * v.out_dim..hi * v.out_dim],
-                                self.activation,
-                            );
-                        }
+                        let bo = v.b - pr.start;
+                        let y = self
+                            .activated(l)
+                            .then(|| &outs[l][lo * v.out_dim..hi * v.out_dim]);
+                        activation_grad_and_bias_sum(
+                            dz,
+                            y,
+                            self.activation,
+                            &mut lane.partial[bo..bo + v.out_dim],
+                        );
                         let input: &[f32] = if l == 0 {
                             &x[lo * v.in_dim..hi * v.in_dim]
                         } else {
                             &outs[l - 1][lo * v.in_dim..hi * v.in_dim]
                         };
-                        let (wo, bo) = (v.w - pr.start, v.b - pr.start);
+                        let wo = v.w - pr.start;
                         if transposed_weight_grad(v.in_dim, v.out_dim) {
                             // dW^T += X^T dZ over this block's rows.
                             matmul_serial(
@@ -336,12 +339,6 @@ impl Mlp {
                                 v.in_dim,
                                 true,
                             );
-                        }
-                        let db = &mut lane.partial[bo..bo + v.out_dim];
-                        for row in dz.chunks_exact(v.out_dim) {
-                            for (g, d) in db.iter_mut().zip(row) {
-                                *g += d;
-                            }
                         }
                         if l > 0 || need_d_input {
                             // dX = dZ W
@@ -394,6 +391,22 @@ impl Mlp {
 /// inner loop is a plain vectorizable pass (a per-element `match` kept LLVM
 /// from vectorizing and cost more than the GEMM itself).
 fn bias_activation(y: &mut [f32], bias: &[f32], act: Option<Activation>) {
+    // The build targets x86-64-v3 (8 lanes); on AVX-512 CPUs the same loop
+    // compiled 16 wide halves the cost of the ELU's exponential.
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx512f") {
+        #[target_feature(enable = "avx512f")]
+        unsafe fn wide(y: &mut [f32], bias: &[f32], act: Option<Activation>) {
+            bias_activation_body(y, bias, act)
+        }
+        // SAFETY: AVX-512F was detected just above.
+        return unsafe { wide(y, bias, act) };
+    }
+    bias_activation_body(y, bias, act)
+}
+
+#[inline(always)]
+fn bias_activation_body(y: &mut [f32], bias: &[f32], act: Option<Activation>) {
     #[inline(always)]
     fn pass(y: &mut [f32], bias: &[f32], f: impl Fn(f32) -> f32) {
         for row in y.chunks_exact_mut(bias.len()) {
@@ -410,18 +423,48 @@ fn bias_activation(y: &mut [f32], bias: &[f32], act: Option<Activation>) {
     }
 }
 
-/// `g *= act'(y)`, the activation's derivative through its output.
-fn scale_by_activation_grad(g: &mut [f32], y: &[f32], act: Activation) {
+/// `g *= act'(y)` (the activation's derivative through its output, when
+/// the layer has one), then the column sums of `g` (the bias gradient)
+/// added into `db`: one pass over the block instead of two.
+fn activation_grad_and_bias_sum(g: &mut [f32], y: Option<&[f32]>, act: Activation, db: &mut [f32]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx512f") {
+        #[target_feature(enable = "avx512f")]
+        unsafe fn wide(g: &mut [f32], y: Option<&[f32]>, act: Activation, db: &mut [f32]) {
+            activation_grad_body(g, y, act, db)
+        }
+        // SAFETY: AVX-512F was detected just above.
+        return unsafe { wide(g, y, act, db) };
+    }
+    activation_grad_body(g, y, act, db)
+}
+
+#[inline(always)]
+fn activation_grad_body(g: &mut [f32], y: Option<&[f32]>, act: Activation, db: &mut [f32]) {
     #[inline(always)]
-    fn pass(g: &mut [f32], y: &[f32], f: impl Fn(f32) -> f32) {
-        for (g, y) in g.iter_mut().zip(y) {
-            *g *= f(*y);
+    fn pass(g: &mut [f32], y: &[f32], db: &mut [f32], f: impl Fn(f32) -> f32) {
+        let cols = db.len();
+        for (gr, yr) in g.chunks_exact_mut(cols).zip(y.chunks_exact(cols)) {
+            for ((g, y), d) in gr.iter_mut().zip(yr).zip(db.iter_mut()) {
+                *g *= f(*y);
+                *d += *g;
+            }
         }
     }
-    match act {
-        Activation::Elu => pass(g, y, |y| Activation::Elu.grad_from_output(y)),
-        Activation::Relu => pass(g, y, |y| Activation::Relu.grad_from_output(y)),
-        Activation::Tanh => pass(g, y, |y| Activation::Tanh.grad_from_output(y)),
+    match y {
+        None => {
+            let cols = db.len();
+            for gr in g.chunks_exact(cols) {
+                for (d, v) in db.iter_mut().zip(gr) {
+                    *d += v;
+                }
+            }
+        }
+        Some(y) => match act {
+            Activation::Elu => pass(g, y, db, |y| Activation::Elu.grad_from_output(y)),
+            Activation::Relu => pass(g, y, db, |y| Activation::Relu.grad_from_output(y)),
+            Activation::Tanh => pass(g, y, db, |y| Activation::Tanh.grad_from_output(y)),
+        },
     }
 }
 
