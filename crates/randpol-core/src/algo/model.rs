@@ -144,3 +144,128 @@ pub fn gather_rows(src: &[f32], dim: usize, idx: &[u32], dst: &mut [f32]) {
             }
         });
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::algo::loss::LossCoefs;
+    use crate::nn::DiagGaussian;
+
+    const ENVS: usize = 8;
+    const STEPS: usize = 2;
+    const OBS: usize = 3;
+    const CRITIC_IN: usize = 4;
+    const ACT: usize = 2;
+
+    fn pattern(i: usize, scale: f32) -> f32 {
+        ((i * 37 % 23) as f32 / 11.0 - 1.0) * scale
+    }
+
+    /// A model and a filled rollout whose samples sit away from the loss's
+    /// kinks (ratios and value changes inside the clip range).
+    fn setup(kind: AlgorithmKind) -> (Box<dyn ActorCritic>, RolloutStorage, LossCoefs) {
+        let cfg = ModelConfig {
+            actor_hidden: vec![6],
+            critic_hidden: vec![5],
+            init_std: 0.8,
+            ..Default::default()
+        };
+        let n = ENVS * STEPS;
+        let shape = ModelShape {
+            obs_dim: OBS,
+            critic_in_dim: CRITIC_IN,
+            action_dim: ACT,
+            rollout_samples: n,
+            act_batch: ENVS,
+            minibatch: n,
+        };
+        let mut model = build_model(kind, &cfg, shape, 3);
+        let mut st = RolloutStorage::new(
+            ENVS,
+            STEPS,
+            OBS,
+            CRITIC_IN,
+            ACT,
+            model.needs_stored_observations(),
+        );
+        let mut std = vec![0.0f32; ACT];
+        model.effective_std(&mut std);
+        let (mut mu, mut v) = (vec![0.0f32; ENVS * ACT], vec![0.0f32; ENVS]);
+        for t in 0..STEPS {
+            let obs: Vec<f32> = (0..ENVS * OBS).map(|i| pattern(i + 100 * t, 1.5)).collect();
+            let cobs: Vec<f32> = (0..ENVS * CRITIC_IN)
+                .map(|i| pattern(i + 7 + 100 * t, 1.5))
+                .collect();
+            model.act(&obs, &cobs, ENVS, &mut mu, &mut v, Some(t));
+            let b = t * ENVS;
+            if !st.obs.is_empty() {
+                st.obs[b * OBS..(b + ENVS) * OBS].copy_from_slice(&obs);
+                st.critic_obs[b * CRITIC_IN..(b + ENVS) * CRITIC_IN].copy_from_slice(&cobs);
+            }
+            for e in 0..ENVS {
+                let s = b + e;
+                for j in 0..ACT {
+                    st.actions[s * ACT + j] = mu[e * ACT + j] + pattern(s * ACT + j, 0.9);
+                    st.mu[s * ACT + j] = mu[e * ACT + j];
+                    st.sigma[s * ACT + j] = std[j];
+                }
+                st.log_probs[s] = DiagGaussian::log_prob(
+                    &mu[e * ACT..(e + 1) * ACT],
+                    &std,
+                    &st.actions[s * ACT..(s + 1) * ACT],
+                ) + pattern(s + 3, 0.05);
+                st.values[s] = v[e];
+                st.returns[s] = v[e] + pattern(s + 5, 1.0);
+                st.advantages[s] = pattern(s + 11, 1.2);
+            }
+        }
+        let coefs = LossCoefs {
+            clip_param: 0.2,
+            value_loss_coef: 0.7,
+            use_clipped_value_loss: true,
+            inv_batch: 1.0 / n as f32,
+        };
+        (model, st, coefs)
+    }
+
+    fn loss(model: &mut dyn ActorCritic, st: &RolloutStorage, idx: &[u32], c: &LossCoefs) -> f64 {
+        let s = model.minibatch_gradients(st, idx, c);
+        (s.surrogate + c.value_loss_coef as f64 * s.value) / idx.len() as f64
+    }
+
+    /// The whole minibatch gradient (loss, readout or MLP backward, std)
+    /// against central differences of the model's own loss.
+    fn check(kind: AlgorithmKind) {
+        let (mut model, st, c) = setup(kind);
+        let idx: Vec<u32> = (0..(ENVS * STEPS) as u32).rev().collect();
+        model.minibatch_gradients(&st, &idx, &c);
+        let (_, g) = model.params_and_grads();
+        let grads = g.to_vec();
+        let n = model.layout().total;
+        let h = 2e-3f32;
+        for i in 0..n {
+            let orig = model.params()[i];
+            model.params_and_grads().0[i] = orig + h;
+            let lp = loss(model.as_mut(), &st, &idx, &c);
+            model.params_and_grads().0[i] = orig - h;
+            let lm = loss(model.as_mut(), &st, &idx, &c);
+            model.params_and_grads().0[i] = orig;
+            let fd = (lp - lm) / (2.0 * h as f64);
+            assert!(
+                (fd - grads[i] as f64).abs() < 2e-3 * (1.0 + fd.abs()),
+                "{kind:?} param {i}: finite difference {fd}, backward {}",
+                grads[i]
+            );
+        }
+    }
+
+    #[test]
+    fn randpol_readout_gradients_match_finite_differences() {
+        check(AlgorithmKind::Randpol);
+    }
+
+    #[test]
+    fn ppo_model_gradients_match_finite_differences() {
+        check(AlgorithmKind::Ppo);
+    }
+}
