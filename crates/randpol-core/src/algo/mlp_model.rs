@@ -158,10 +158,18 @@ impl ActorCritic for MlpActorCritic {
             idx,
             &mut self.mb_critic_in,
         );
-        self.actor
-            .forward(&self.params, &self.mb_obs, mb, &mut self.mb_actor_ws);
-        self.critic
-            .forward(&self.params, &self.mb_critic_in, mb, &mut self.mb_critic_ws);
+        // Actor and critic side by side: the pool then never idles at the
+        // tail of one network's last row block.
+        rayon::join(
+            || {
+                self.actor
+                    .forward(&self.params, &self.mb_obs, mb, &mut self.mb_actor_ws)
+            },
+            || {
+                self.critic
+                    .forward(&self.params, &self.mb_critic_in, mb, &mut self.mb_critic_ws)
+            },
+        );
         self.effective_std_into_buf();
 
         let mu = &self.mb_actor_ws.outs.last().unwrap()[..mb * a];
@@ -198,25 +206,32 @@ impl ActorCritic for MlpActorCritic {
             }
         }
 
+        rayon::join(
+            || {
+                self.actor.backward_partials(
+                    &self.params,
+                    &self.mb_obs,
+                    mb,
+                    &mut self.mb_actor_ws,
+                    &self.d_mu,
+                    false,
+                )
+            },
+            || {
+                self.critic.backward_partials(
+                    &self.params,
+                    &self.mb_critic_in,
+                    mb,
+                    &mut self.mb_critic_ws,
+                    &self.d_v,
+                    false,
+                )
+            },
+        );
         self.grads.fill(0.0);
-        self.actor.backward(
-            &self.params,
-            &mut self.grads,
-            &self.mb_obs,
-            mb,
-            &mut self.mb_actor_ws,
-            &self.d_mu,
-            false,
-        );
-        self.critic.backward(
-            &self.params,
-            &mut self.grads,
-            &self.mb_critic_in,
-            mb,
-            &mut self.mb_critic_ws,
-            &self.d_v,
-            false,
-        );
+        self.actor.add_gradients(&self.mb_actor_ws, &mut self.grads);
+        self.critic
+            .add_gradients(&self.mb_critic_ws, &mut self.grads);
         let sr = self.std_range();
         for (g, d) in self.grads[sr].iter_mut().zip(&dstd) {
             *g = *d as f32;

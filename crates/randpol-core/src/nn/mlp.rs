@@ -246,6 +246,33 @@ impl Mlp {
         d_out: &[f32],
         need_d_input: bool,
     ) {
+        self.backward_partials(params, x, batch, ws, d_out, need_d_input);
+        self.add_gradients(ws, grads);
+    }
+
+    /// Adds the gradients left in `ws` by [`Mlp::backward_partials`] into
+    /// `grads` (the whole parameter buffer), lane by lane in lane order.
+    pub fn add_gradients(&self, ws: &MlpWorkspace, grads: &mut [f32]) {
+        let g = &mut grads[self.param_range()];
+        for lane in &ws.lanes {
+            for (o, p) in g.iter_mut().zip(&lane.partial) {
+                *o += p;
+            }
+        }
+    }
+
+    /// The backward pass up to per-lane gradients kept in `ws`; needing no
+    /// mutable access to the parameter gradients, two networks' passes can
+    /// run side by side.
+    pub fn backward_partials(
+        &self,
+        params: &[f32],
+        x: &[f32],
+        batch: usize,
+        ws: &mut MlpWorkspace,
+        d_out: &[f32],
+        need_d_input: bool,
+    ) {
         let pr = self.param_range();
         let widest = self
             .layers
@@ -378,12 +405,6 @@ impl Mlp {
                     }
                 }
             });
-        let g = &mut grads[pr];
-        for lane in &ws.lanes {
-            for (o, p) in g.iter_mut().zip(&lane.partial) {
-                *o += p;
-            }
-        }
     }
 }
 
