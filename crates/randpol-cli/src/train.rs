@@ -110,6 +110,12 @@ impl MetricsCsv {
     }
 }
 
+/// A statistic that may not exist yet (no finished episode), for the console.
+fn or_dash(v: Option<f64>, decimals: usize) -> String {
+    v.map(|x| format!("{x:.decimals$}"))
+        .unwrap_or_else(|| "-".into())
+}
+
 fn checkpoint_path(dir: &Path, iteration: usize) -> PathBuf {
     dir.join("checkpoints")
         .join(format!("model_{iteration:06}.safetensors"))
@@ -265,12 +271,8 @@ pub fn run(args: TrainArgs) -> Result<()> {
                 "it {:>5}/{max_it} | steps {:>10} | mean reward {:>9} | ep len {:>6} | {:>8.0} steps/s | collect {:.3}s learn {:.3}s",
                 log.iteration,
                 log.total_steps,
-                log.mean_reward
-                    .map(|r| format!("{r:.2}"))
-                    .unwrap_or("-".into()),
-                log.mean_episode_length
-                    .map(|r| format!("{r:.1}"))
-                    .unwrap_or("-".into()),
+                or_dash(log.mean_reward, 2),
+                or_dash(log.mean_episode_length, 1),
                 steps_per_iter as f64 / (log.collection_time + log.learning_time),
                 log.collection_time,
                 log.learning_time,
@@ -307,12 +309,8 @@ pub fn run(args: TrainArgs) -> Result<()> {
             run_dir.display(),
             log.iteration,
             log.total_steps,
-            log.mean_reward
-                .map(|r| format!("{r:.2}"))
-                .unwrap_or("-".into()),
-            log.mean_episode_length
-                .map(|r| format!("{r:.1}"))
-                .unwrap_or("-".into()),
+            or_dash(log.mean_reward, 2),
+            or_dash(log.mean_episode_length, 1),
             learn_mean,
             crate::group_thousands(trainable),
             crate::group_thousands(total),

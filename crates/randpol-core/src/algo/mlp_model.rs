@@ -3,7 +3,7 @@
 use super::loss::{LossCoefs, LossSums, chunk_loss_grads};
 use super::model::{ActorCritic, ModelShape, gather_rows};
 use crate::config::ModelConfig;
-use crate::nn::{DiagGaussian, Mlp, MlpWorkspace, init_uniform_fan_in};
+use crate::nn::{Mlp, MlpWorkspace, init_uniform_fan_in};
 use crate::params::ParamLayout;
 use crate::rng::{Stream, stream};
 use crate::storage::RolloutStorage;
@@ -170,7 +170,9 @@ impl ActorCritic for MlpActorCritic {
                     .forward(&self.params, &self.mb_critic_in, mb, &mut self.mb_critic_ws)
             },
         );
-        self.effective_std_into_buf();
+        let mut std_buf = std::mem::take(&mut self.std_buf);
+        self.effective_std(&mut std_buf);
+        self.std_buf = std_buf;
 
         let mu = &self.mb_actor_ws.outs.last().unwrap()[..mb * a];
         let v = &self.mb_critic_ws.outs.last().unwrap()[..mb];
@@ -237,14 +239,5 @@ impl ActorCritic for MlpActorCritic {
             *g = *d as f32;
         }
         sums
-    }
-}
-
-impl MlpActorCritic {
-    fn effective_std_into_buf(&mut self) {
-        let r = self.std_range();
-        for (o, &s) in self.std_buf.iter_mut().zip(&self.params[r]) {
-            *o = DiagGaussian::effective_std(s);
-        }
     }
 }
