@@ -104,6 +104,10 @@ pub struct IterationLog {
     pub update: UpdateStats,
     pub mean_reward: Option<f64>,
     pub mean_episode_length: Option<f64>,
+    /// Episodes that ended during this iteration's collection: the weight of
+    /// this iteration's `Episode_Reward/*` means when a report pools the
+    /// last 100 episodes over several iterations.
+    pub episodes_finished: u64,
     pub extras: EpisodeExtras,
 }
 
@@ -134,6 +138,7 @@ impl IterationLog {
         if let Some(l) = self.mean_episode_length {
             v.push(("Train/mean_episode_length".into(), l));
         }
+        v.push(("Train/episodes".into(), self.episodes_finished as f64));
         for (k, m) in self.extras.means() {
             v.push((k.to_string(), m));
         }
@@ -382,6 +387,7 @@ impl OnPolicyRunner {
     pub fn run_iteration(&mut self) -> Result<IterationLog, String> {
         let start = Instant::now();
         self.extras.clear();
+        let finished_before = self.episodes.finished;
         self.collect()?;
         let collection_time = start.elapsed().as_secs_f64();
         let learn_start = Instant::now();
@@ -396,6 +402,7 @@ impl OnPolicyRunner {
             update,
             mean_reward: self.episodes.mean_return(),
             mean_episode_length: self.episodes.mean_length(),
+            episodes_finished: self.episodes.finished - finished_before,
             extras: self.extras.clone(),
         })
     }
