@@ -18,7 +18,7 @@ pub type Range = [f64; 2];
 pub enum TaskVariant {
     /// A plane, no terrain curriculum.
     Flat,
-    /// The paper's heightfield terrain with its curriculum (not built yet).
+    /// The paper's heightfield terrain (`terrain`) with its curriculum.
     Rough,
 }
 
@@ -53,6 +53,11 @@ pub struct Go2TaskConfig {
     pub commands: CommandConfig,
     pub rewards: RewardWeights,
     pub randomization: RandomizationConfig,
+    /// The heightfield and its curriculum; read only by the rough variant.
+    /// Its `seed` fixes the map's layout independently of the run seed, so
+    /// every seed of a sweep walks the same terrain (as Isaac Lab's
+    /// generator does with a fixed `seed`).
+    pub terrain: randpol_terrain::TerrainConfig,
 }
 
 impl Default for Go2TaskConfig {
@@ -71,6 +76,7 @@ impl Default for Go2TaskConfig {
             commands: CommandConfig::default(),
             rewards: RewardWeights::default(),
             randomization: RandomizationConfig::default(),
+            terrain: randpol_terrain::TerrainConfig::default(),
         }
     }
 }
@@ -380,6 +386,11 @@ impl Go2TaskConfig {
             return Err("go2 config: randomization.push_interval_s must be positive".into());
         }
         range("randomization.push_velocity_range", r.push_velocity_range)?;
+        if self.variant == TaskVariant::Rough {
+            self.terrain
+                .validate()
+                .map_err(|e| format!("go2 config: {e}"))?;
+        }
         Ok(())
     }
 }

@@ -72,11 +72,13 @@ use randpol_core::env::{EnvSpec, EpisodeExtras, StepBuffers, VecEnv};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use randpol_terrain::{TerrainCurriculum, TerrainMap};
+
 use crate::config::{Go2TaskConfig, Range, TaskVariant};
 use crate::mujoco_rs::mujoco_c;
 use crate::mujoco_rs::prelude::*;
 use crate::rewards::{self, NUM_TERMS, REWARD_TERMS, RewardInputs};
-use crate::{DEFAULT_POSE, Go2Ids, Go2Model, NUM_JOINTS, NUM_LEGS, TORQUE_LIMITS};
+use crate::{DEFAULT_POSE, GO2_XML, Go2Ids, Go2Model, NUM_JOINTS, NUM_LEGS, TORQUE_LIMITS, names};
 
 /// Policy observation width.
 pub const OBS_DIM: usize = 45;
@@ -249,6 +251,8 @@ struct Consts {
     ids: Go2Ids,
     home_qpos: Vec<f64>,
     geom_class: Vec<GeomClass>,
+    /// The heightfield of the rough variant (its tile origins and heights).
+    terrain: Option<Arc<TerrainMap>>,
 }
 
 /// Per-env task state outside MuJoCo, all `f64` so it saves as bits in one
@@ -335,6 +339,10 @@ pub type Data = MjData<Arc<MjModel>>;
 
 struct EnvSlot {
     data: Data,
+    /// Where the episode spawns: the terrain tile's origin (world xyz), or
+    /// the world origin on the flat variant. Set by the serial pass before
+    /// a reset reads it.
+    origin: [f64; 3],
     rng: ChaCha8Rng,
     /// Steps counted towards the time-out (may start above 0).
     elapsed: u32,
@@ -393,9 +401,14 @@ mod bits_array {
     }
 }
 
-/// The Go2 velocity-tracking task (flat variant).
+/// The Go2 velocity-tracking task, on a plane or on the paper's terrain.
 pub struct Go2VecEnv {
     c: Consts,
+    /// Terrain levels (rough variant only); updated in the serial pass.
+    terrain_curriculum: Option<TerrainCurriculum>,
+    /// Scratch for the terrain curriculum's batch update, kept so a step
+    /// allocates nothing.
+    curriculum_scratch: CurriculumScratch,
     base_model: MjModel,
     buckets: Vec<BucketParams>,
     models: Vec<Arc<MjModel>>,
@@ -695,8 +708,12 @@ fn reset_slot(slot: &mut EnvSlot, c: &Consts, ranges: &CommandRanges) {
     }
     let a = ids.root_qpos_adr;
     let qp = d.qpos_mut();
-    qp[a] += dx;
-    qp[a + 1] += dy;
+    // The terrain crate puts a tile's origin at the highest sample within
+    // 1 m of its centre, and the offsets stay within 0.5 m, so no foot
+    // starts inside the ground.
+    qp[a] += slot.origin[0] + dx;
+    qp[a + 1] += slot.origin[1] + dy;
+    qp[a + 2] += slot.origin[2];
     let (s, co) = (0.5 * yaw).sin_cos();
     qp[a + 3..a + 7].copy_from_slice(&[co, 0.0, 0.0, s]);
     if r.reset_joint_vel {
@@ -808,6 +825,41 @@ fn write_obs(slot: &mut EnvSlot, c: &Consts, obs: &mut [f32], critic: &mut [f32]
     }
 }
 
+#[derive(Default)]
+struct CurriculumScratch {
+    env_ids: Vec<usize>,
+    walked: Vec<f64>,
+    commanded: Vec<f64>,
+}
+
+/// The Go2 MJCF with its plane swapped for `map`'s heightfield, under the
+/// same geom name, so every contact rule keyed on the floor applies as is.
+/// The heights are copied into `hfield_data` after compiling: as XML text
+/// they would be ~20 MB to parse.
+pub fn terrain_model(map: &TerrainMap) -> Result<Go2Model, String> {
+    const PLANE: &str =
+        r#"<geom name="floor" type="plane" size="0 0 0.05" contype="1" conaffinity="0"/>"#;
+    if !GO2_XML.contains(PLANE) {
+        return Err("go2: the MJCF's floor geom changed; update terrain_model".into());
+    }
+    let hf = map.mujoco_hfield();
+    let geom = hf.mjcf_geom(
+        names::FLOOR_GEOM,
+        "terrain",
+        r#"contype="1" conaffinity="0""#,
+    );
+    let xml = GO2_XML.replacen(PLANE, &geom, 1).replacen(
+        "<worldbody>",
+        &format!("<asset>{}</asset>\n  <worldbody>", hf.mjcf_asset("terrain")),
+        1,
+    );
+    let mut go2 = Go2Model::from_xml_str(&xml)?;
+    let adr = usize::try_from(go2.model.hfield_adr()[0]).map_err(|e| e.to_string())?;
+    let dst = &mut go2.model.hfield_data_mut()[adr..adr + hf.data.len()];
+    dst.copy_from_slice(&hf.data);
+    Ok(go2)
+}
+
 /// Builds one bucket's model from the base model.
 fn bucket_model(
     base: &MjModel,
@@ -856,14 +908,16 @@ impl Go2VecEnv {
     /// Builds the task and resets it with seed 0.
     pub fn new(cfg: &Go2TaskConfig) -> Result<Self, String> {
         cfg.validate()?;
-        if cfg.variant == TaskVariant::Rough {
-            return Err(
-                "go2: the rough-terrain variant is not built yet (needs the terrain crate); \
-                 use variant = \"flat\""
-                    .into(),
-            );
-        }
-        let go2 = Go2Model::load()?;
+        let terrain = match cfg.variant {
+            TaskVariant::Flat => None,
+            TaskVariant::Rough => Some(Arc::new(
+                TerrainMap::generate(&cfg.terrain).map_err(|e| format!("go2 config: {e}"))?,
+            )),
+        };
+        let go2 = match &terrain {
+            None => Go2Model::load()?,
+            Some(map) => terrain_model(map)?,
+        };
         let (base_model, ids) = (go2.model, go2.ids);
         let physics_dt = base_model.opt().timestep;
         let step_dt = cfg.step_dt(physics_dt);
@@ -906,11 +960,13 @@ impl Go2VecEnv {
             ids,
             home_qpos,
             geom_class,
+            terrain,
         };
         let model0 = Arc::new(base_model.clone());
         let envs = (0..n)
             .map(|_| EnvSlot {
                 data: MjData::new(model0.clone()),
+                origin: [0.0; 3],
                 rng: ChaCha8Rng::seed_from_u64(0),
                 elapsed: 0,
                 standing: false,
@@ -924,6 +980,12 @@ impl Go2VecEnv {
         };
         let mut env = Self {
             c,
+            terrain_curriculum: None,
+            curriculum_scratch: CurriculumScratch {
+                env_ids: Vec::with_capacity(n),
+                walked: Vec::with_capacity(n),
+                commanded: Vec::with_capacity(n),
+            },
             base_model,
             buckets: Vec::new(),
             models: vec![model0],
@@ -1082,6 +1144,7 @@ impl Go2VecEnv {
 
     /// The serial pass: logs and curriculum from the envs that finished.
     fn collect(&mut self) {
+        self.update_terrain_levels();
         self.common_step += 1;
         let cc = &self.c.cfg.commands;
         if cc.curriculum
@@ -1133,6 +1196,55 @@ impl Go2VecEnv {
                 );
             }
         }
+    }
+
+    /// The terrain curriculum at the end of each finished episode (Isaac
+    /// Lab's `terrain_levels_vel`): the distance from the tile origin against
+    /// half a tile and against half the commanded distance. Then the new
+    /// origins for the resets of the next pass.
+    fn update_terrain_levels(&mut self) {
+        let Some(tc) = self.terrain_curriculum.as_mut() else {
+            return;
+        };
+        let sc = &mut self.curriculum_scratch;
+        sc.env_ids.clear();
+        sc.walked.clear();
+        sc.commanded.clear();
+        let a = self.c.ids.root_qpos_adr;
+        let len_s = self.c.cfg.episode_length_s;
+        for (i, slot) in self.envs.iter().enumerate() {
+            if !slot.out.done {
+                continue;
+            }
+            let qp = slot.data.qpos();
+            let (dx, dy) = (qp[a] - slot.origin[0], qp[a + 1] - slot.origin[1]);
+            let cmd = slot.s.command;
+            sc.env_ids.push(i);
+            // A diverged env (numerical reset) has no meaningful position:
+            // NaN compares false, so its level stays.
+            sc.walked.push((dx * dx + dy * dy).sqrt());
+            sc.commanded
+                .push((cmd[0] * cmd[0] + cmd[1] * cmd[1]).sqrt() * len_s);
+        }
+        tc.update(&sc.env_ids, &sc.walked, &sc.commanded);
+        for &i in &sc.env_ids {
+            self.envs[i].origin = tc.env_origin(i);
+        }
+    }
+
+    /// Terrain level of every env (rough variant), for tests and logs.
+    pub fn terrain_levels(&self) -> Option<&[usize]> {
+        self.terrain_curriculum.as_ref().map(|t| t.levels())
+    }
+
+    /// The terrain map (rough variant).
+    pub fn terrain(&self) -> Option<&TerrainMap> {
+        self.c.terrain.as_deref()
+    }
+
+    /// Env `i`'s spawn origin (world xyz).
+    pub fn origin(&self, i: usize) -> [f64; 3] {
+        self.envs[i].origin
     }
 
     /// Runs on a pool worker: the parallel passes split without queueing
@@ -1197,6 +1309,20 @@ impl VecEnv for Go2VecEnv {
             lin_vel_x: self.c.cfg.commands.lin_vel_x_init,
             ang_vel_z: self.c.cfg.commands.ang_vel_z_init,
         };
+        let n = self.c.cfg.num_envs;
+        // Its own stream of the run seed: levels and columns must not shift
+        // when the per-env streams change.
+        self.terrain_curriculum = self
+            .c
+            .terrain
+            .as_ref()
+            .map(|map| TerrainCurriculum::new(map, n, seed ^ 0x7465_7272_6169_6e00));
+        for (i, slot) in self.envs.iter_mut().enumerate() {
+            slot.origin = match &self.terrain_curriculum {
+                Some(tc) => tc.env_origin(i),
+                None => [0.0; 3],
+            };
+        }
         let c = &self.c;
         let ranges = self.ranges;
         let max = c.max_episode_steps;
@@ -1279,6 +1405,9 @@ impl VecEnv for Go2VecEnv {
         let r = self.ranges;
         out.set("Curriculum/lin_vel_x_max", r.lin_vel_x[1]);
         out.set("Curriculum/ang_vel_z_max", r.ang_vel_z[1]);
+        if let Some(tc) = &self.terrain_curriculum {
+            out.set("Curriculum/terrain_levels", tc.mean_level());
+        }
         self.logs = Logs::default();
     }
 
@@ -1318,6 +1447,7 @@ impl VecEnv for Go2VecEnv {
             common_step: self.common_step,
             curriculum_pending: self.curriculum_pending,
             logs: self.logs,
+            terrain: self.terrain_curriculum.clone(),
             envs,
             obs: b.obs.iter().map(|x| x.to_bits()).collect(),
             critic_obs: b.critic_obs.iter().map(|x| x.to_bits()).collect(),
@@ -1365,6 +1495,27 @@ impl VecEnv for Go2VecEnv {
                 ));
             }
         }
+        match (&self.c.terrain, &s.terrain) {
+            (None, None) => {}
+            (Some(map), Some(tc)) if tc.matches(map) && tc.num_envs() == n => {}
+            (Some(_), Some(_)) => {
+                return Err(
+                    "go2: the saved terrain levels belong to another terrain layout \
+                     (task.terrain differs from the checkpoint's)"
+                        .into(),
+                );
+            }
+            (Some(_), None) => {
+                return Err(
+                    "go2: the saved state is of the flat variant, this env is rough".into(),
+                );
+            }
+            (None, Some(_)) => {
+                return Err(
+                    "go2: the saved state is of the rough variant, this env is flat".into(),
+                );
+            }
+        }
         self.install_buckets(
             s.buckets
                 .iter()
@@ -1394,6 +1545,12 @@ impl VecEnv for Go2VecEnv {
         self.common_step = s.common_step;
         self.curriculum_pending = s.curriculum_pending;
         self.logs = s.logs;
+        self.terrain_curriculum = s.terrain;
+        if let Some(tc) = &self.terrain_curriculum {
+            for (i, slot) in self.envs.iter_mut().enumerate() {
+                slot.origin = tc.env_origin(i);
+            }
+        }
         let b = &mut self.buffers;
         b.obs = s.obs.into_iter().map(f32::from_bits).collect();
         b.critic_obs = s.critic_obs.into_iter().map(f32::from_bits).collect();
@@ -1416,6 +1573,10 @@ struct SavedState {
     common_step: u64,
     curriculum_pending: bool,
     logs: Logs,
+    /// Absent in states of the flat variant (and of files written before
+    /// the rough variant existed).
+    #[serde(default)]
+    terrain: Option<TerrainCurriculum>,
     envs: Vec<SavedEnv>,
     obs: Vec<u32>,
     critic_obs: Vec<u32>,

@@ -11,7 +11,9 @@
 //! `mujoco-link/` explains why mujoco-rs is pointed there.
 
 // The task: `config` (every number of SPEC.md section 2), `rewards` (the 16
-// terms as pure functions), `env` (the batched env on MuJoCo).
+// terms as pure functions), `env` (the batched env on MuJoCo), `bench` (its
+// throughput against the physics floor).
+pub mod bench;
 pub mod config;
 pub mod env;
 pub mod model;
@@ -26,6 +28,8 @@ pub use model::{
 /// Re-exported so dependents use exactly the mujoco-rs this crate links.
 pub use mujoco_rs;
 
+#[cfg(test)]
+mod rough_tests;
 #[cfg(test)]
 mod task_tests;
 #[cfg(test)]

@@ -93,13 +93,16 @@ fn config_errors_name_the_key() {
             .contains("commands.lin_vel_x_init")
     );
 
-    let c = Go2TaskConfig {
+    let mut c = Go2TaskConfig {
         variant: TaskVariant::Rough,
         num_envs: 1,
         ..Default::default()
     };
+    c.terrain.num_rows = 0;
+    let err = c.validate().unwrap_err();
+    assert!(err.contains("terrain.num_rows"), "{err}");
     let err = Go2VecEnv::new(&c).err().unwrap();
-    assert!(err.contains("not built yet"), "{err}");
+    assert!(err.contains("terrain.num_rows"), "{err}");
 }
 
 // ---------------------------------------------------------------- rewards

@@ -6,7 +6,7 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use randpol_core::env::VecEnv;
-use randpol_go2::{Go2TaskConfig, Go2VecEnv};
+use randpol_go2::{Go2TaskConfig, Go2VecEnv, TaskVariant};
 
 struct Counting;
 
@@ -32,12 +32,23 @@ static A: Counting = Counting;
 
 #[test]
 fn stepping_allocates_nothing() {
-    let mut cfg = Go2TaskConfig {
+    let flat = Go2TaskConfig {
         num_envs: 16,
         threads: 2,
         episode_length_s: 0.5,
         ..Default::default()
     };
+    count_allocations(flat.clone());
+    // The rough variant adds the terrain curriculum to every reset.
+    let mut rough = flat;
+    rough.variant = TaskVariant::Rough;
+    rough.terrain.num_rows = 3;
+    rough.terrain.num_cols = 4;
+    rough.terrain.border_width = 2.0;
+    count_allocations(rough);
+}
+
+fn count_allocations(mut cfg: Go2TaskConfig) {
     cfg.commands.resampling_time_s = 0.1;
     cfg.randomization.push_interval_s = [0.04, 0.1];
     let mut env = Go2VecEnv::new(&cfg).unwrap();
@@ -52,7 +63,7 @@ fn stepping_allocates_nothing() {
         env.step(&actions);
     }
     let n = ALLOCS.load(Ordering::Relaxed) - before;
-    println!("{n} allocations in {steps} steps");
+    println!("{:?}: {n} allocations in {steps} steps", cfg.variant);
     // The one allocation left is not ours: each step enters the rayon pool
     // once, through its injector queue, which links in a new block every 63
     // jobs. Anything per env or per step would show as hundreds here.
