@@ -4,6 +4,7 @@
 
 pub mod bench;
 pub mod config;
+pub mod eval;
 pub mod tasks;
 pub mod train;
 

@@ -5,7 +5,7 @@
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
-use randpol::{bench, config, group_thousands, train};
+use randpol::{bench, config, eval, group_thousands, train};
 use std::path::PathBuf;
 
 #[derive(Parser)]
@@ -23,6 +23,9 @@ struct Cli {
 enum Command {
     /// Train a policy; writes a run directory with the config, metrics and checkpoints.
     Train(train::TrainArgs),
+    /// Evaluate the deterministic policy of a run (or checkpoint) on the fixed
+    /// protocol; prints Table I's metrics and writes eval.json.
+    Eval(eval::EvalArgs),
     /// Print trainable and total parameter counts of a preset or config.
     Params {
         #[arg(long)]
@@ -43,6 +46,7 @@ fn main() {
     let cli = Cli::parse();
     let result: Result<()> = match cli.command {
         Command::Train(args) => train::run(args),
+        Command::Eval(args) => eval::run(args).map(|_| ()),
         Command::Params {
             preset,
             config,

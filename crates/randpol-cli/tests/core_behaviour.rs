@@ -175,3 +175,41 @@ fn a_truncated_or_corrupt_checkpoint_is_refused_naming_the_file() {
     assert!(e.contains("junk.safetensors"), "{e}");
     checkpoint::verify(&path).unwrap();
 }
+
+#[test]
+fn inference_policy_reproduces_the_runners_mean_action() {
+    for preset in ["pendulum-randpol", "pendulum-ppo"] {
+        let cfg = common::config(preset, &[]);
+        let mut r = common::runner_from(&cfg);
+        for _ in 0..3 {
+            r.run_iteration().unwrap();
+        }
+        let dir = common::temp_dir(&format!("policy-{preset}"));
+        let path = dir.join("m.safetensors");
+        checkpoint::save(&path, &r, &cfg.to_toml()).unwrap();
+        let spec = r.env.spec();
+        let n = spec.num_envs;
+        let critic_in = r.storage.critic_obs_dim;
+        let mut p = checkpoint::load_policy(
+            &path,
+            &cfg.algorithm,
+            &cfg.model,
+            spec.obs_dim,
+            critic_in,
+            spec.action_dim,
+            n,
+        )
+        .unwrap();
+        assert_eq!(p.iteration, 3);
+        let obs = r.env.buffers().obs.clone();
+        let mut got = vec![0.0f32; n * spec.action_dim];
+        p.mean_actions(&obs, n, &mut got);
+        // The runner's own path: normalize, then the model's mean.
+        let mut x = vec![0.0f32; obs.len()];
+        r.obs_normalizer.as_mut().unwrap().normalize(&obs, &mut x);
+        let mut want = vec![0.0f32; n * spec.action_dim];
+        r.model.mean_action(&x, n, &mut want);
+        assert!(want.iter().any(|&v| v != 0.0));
+        assert_eq!(got, want, "{preset}");
+    }
+}

@@ -392,3 +392,137 @@ pub fn load(path: &Path, runner: &mut OnPolicyRunner) -> Result<(), CheckpointEr
     runner.restore_observations();
     Ok(())
 }
+
+/// A trained policy for inference: the actor's deterministic action (the
+/// Gaussian's mean) behind the observation normalizer it was trained with.
+/// What evaluation and export need, without optimizer state or an env.
+pub struct InferencePolicy {
+    model: Box<dyn crate::algo::ActorCritic>,
+    obs_normalizer: Option<crate::normalizer::EmpiricalNormalizer>,
+    /// The training iteration the checkpoint was written at.
+    pub iteration: usize,
+    /// Env steps trained on.
+    pub total_steps: u64,
+    obs_dim: usize,
+    action_dim: usize,
+    batch: usize,
+    scratch: Vec<f32>,
+}
+
+impl InferencePolicy {
+    pub fn obs_dim(&self) -> usize {
+        self.obs_dim
+    }
+
+    pub fn action_dim(&self) -> usize {
+        self.action_dim
+    }
+
+    /// Mean actions of `n` rows of raw observations (`[n, obs_dim]`);
+    /// `n` at most the batch the policy was loaded for.
+    pub fn mean_actions(&mut self, obs: &[f32], n: usize, out: &mut [f32]) {
+        assert!(
+            n <= self.batch,
+            "{n} rows exceed the loaded batch {}",
+            self.batch
+        );
+        let x = &obs[..n * self.obs_dim];
+        let input = match &mut self.obs_normalizer {
+            Some(norm) => {
+                norm.normalize(x, &mut self.scratch[..n * self.obs_dim]);
+                &self.scratch[..n * self.obs_dim]
+            }
+            None => x,
+        };
+        self.model
+            .mean_action(input, n, &mut out[..n * self.action_dim]);
+    }
+
+    /// Whether observations pass through a normalizer, and its statistics
+    /// (mean, variance, eps) for export.
+    pub fn normalizer(&self) -> Option<&crate::normalizer::EmpiricalNormalizer> {
+        self.obs_normalizer.as_ref()
+    }
+
+    pub fn model(&self) -> &dyn crate::algo::ActorCritic {
+        self.model.as_ref()
+    }
+}
+
+/// Reads the policy of a checkpoint written by a runner of `algo`/`model`
+/// with these observation and action sizes, for `batch` rows at a time.
+/// Shapes are checked tensor by tensor, as [`load`] does.
+pub fn load_policy(
+    path: &Path,
+    algo: &crate::config::AlgorithmConfig,
+    model_cfg: &crate::config::ModelConfig,
+    obs_dim: usize,
+    critic_in_dim: usize,
+    action_dim: usize,
+    batch: usize,
+) -> Result<InferencePolicy, CheckpointError> {
+    let bytes = std::fs::read(path).map_err(|e| err(path, format!("cannot read: {e}")))?;
+    let (m, _) = parse(path, &bytes)?;
+    let st = SafeTensors::deserialize(&bytes)
+        .map_err(|e| err(path, format!("tensor data is truncated or corrupt ({e:?})")))?;
+    let state: RunState = serde_json::from_str(
+        m.get("state")
+            .ok_or_else(|| err(path, "has no state entry"))?,
+    )
+    .map_err(|e| err(path, format!("run state is unreadable: {e}")))?;
+    let shape = crate::algo::model::ModelShape {
+        obs_dim,
+        critic_in_dim,
+        action_dim,
+        rollout_samples: 0,
+        act_batch: batch.max(1),
+        minibatch: 1,
+    };
+    let mut model = crate::algo::build_model(algo.kind, model_cfg, shape, 0);
+    let layout = model.layout().clone();
+    let frozen_layout = model.frozen_layout().clone();
+    let mut params = vec![0.0f32; layout.total];
+    for e in &layout.entries {
+        read_f32(
+            path,
+            &st,
+            &format!("param/{}", e.name),
+            &e.shape,
+            &mut params[e.range()],
+        )?;
+    }
+    let mut frozen = vec![0.0f32; frozen_layout.total];
+    for e in &frozen_layout.entries {
+        read_f32(
+            path,
+            &st,
+            &format!("frozen/{}", e.name),
+            &e.shape,
+            &mut frozen[e.range()],
+        )?;
+    }
+    let obs_normalizer = if algo.obs_normalization {
+        let mut n = crate::normalizer::EmpiricalNormalizer::new(obs_dim);
+        read_f64(path, &st, "obs_normalizer.mean", obs_dim, &mut n.mean)?;
+        read_f64(path, &st, "obs_normalizer.var", obs_dim, &mut n.var)?;
+        n.count = state
+            .obs_normalizer_count
+            .ok_or_else(|| err(path, "has no obs_normalizer count"))?;
+        n.invalidate();
+        Some(n)
+    } else {
+        None
+    };
+    model.params_and_grads().0.copy_from_slice(&params);
+    model.frozen_mut().copy_from_slice(&frozen);
+    Ok(InferencePolicy {
+        model,
+        obs_normalizer,
+        iteration: state.iteration,
+        total_steps: state.total_steps,
+        obs_dim,
+        action_dim,
+        batch: batch.max(1),
+        scratch: vec![0.0; batch.max(1) * obs_dim],
+    })
+}

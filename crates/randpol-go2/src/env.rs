@@ -280,6 +280,14 @@ struct EnvScalars {
     error_xy_done: f64,
     error_yaw_done: f64,
     error_periods_done: f64,
+    /// Sums of the finished periods' mean errors within the running
+    /// episode, and their count (for [`EpisodeSummary`]).
+    episode_error_xy: f64,
+    episode_error_yaw: f64,
+    episode_periods: f64,
+    /// Policy steps of the running episode (unlike the time-out counter,
+    /// it starts at 0 even after a randomized first reset).
+    episode_steps: f64,
 }
 
 impl EnvScalars {
@@ -306,6 +314,10 @@ impl EnvScalars {
             &mut self.error_xy_done,
             &mut self.error_yaw_done,
             &mut self.error_periods_done,
+            &mut self.episode_error_xy,
+            &mut self.episode_error_yaw,
+            &mut self.episode_periods,
+            &mut self.episode_steps,
         ] {
             f(x);
         }
@@ -315,6 +327,35 @@ impl EnvScalars {
         let mut n = 0;
         Self::default().visit(&mut |_| n += 1);
         n
+    }
+}
+
+/// One finished episode of one env, in the units of the batch logs: each
+/// reward term's weighted sum / `episode_length_s` (as
+/// `Episode_Reward/<term>`), and the command metrics as the mean over the
+/// episode's command periods (as `Metrics/error_vel_*`). Evaluation reads
+/// these per episode, where the batch logs only keep means.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct EpisodeSummary {
+    /// Policy steps in the episode.
+    pub length: u32,
+    /// Undiscounted return (sum of the step rewards).
+    pub episode_return: f64,
+    /// `[term]`, in [`REWARD_TERMS`] order.
+    pub reward_terms: [f64; NUM_TERMS],
+    pub error_vel_xy: f64,
+    pub error_vel_yaw: f64,
+    /// Termination causes, in [`TERMINATION_NAMES`] order.
+    pub causes: [bool; 4],
+}
+
+impl EpisodeSummary {
+    /// A term by its name in [`REWARD_TERMS`].
+    pub fn reward_term(&self, name: &str) -> Option<f64> {
+        REWARD_TERMS
+            .iter()
+            .position(|t| *t == name)
+            .map(|k| self.reward_terms[k])
     }
 }
 
@@ -339,6 +380,8 @@ pub type Data = MjData<Arc<MjModel>>;
 
 struct EnvSlot {
     data: Data,
+    /// The episode that ended last (valid from the step it ended on).
+    last_episode: EpisodeSummary,
     /// Where the episode spawns: the terrain tile's origin (world xyz), or
     /// the world origin on the flat variant. Set by the serial pass before
     /// a reset reads it.
@@ -588,6 +631,7 @@ fn physics_step(slot: &mut EnvSlot, c: &Consts, action: &[f32]) {
 
     slot.s.action = act;
     slot.elapsed += 1;
+    slot.s.episode_steps += 1.0;
     let mut out = StepOutcome::default();
     if bad {
         out.causes[TERM_NUMERICAL] = true;
@@ -671,9 +715,16 @@ fn physics_step(slot: &mut EnvSlot, c: &Consts, action: &[f32]) {
 
 fn flush_command_period(s: &mut EnvScalars) {
     if s.error_steps > 0.0 {
-        s.error_xy_done += s.error_xy_sum / s.error_steps;
-        s.error_yaw_done += s.error_yaw_sum / s.error_steps;
+        let (xy, yaw) = (
+            s.error_xy_sum / s.error_steps,
+            s.error_yaw_sum / s.error_steps,
+        );
+        s.error_xy_done += xy;
+        s.error_yaw_done += yaw;
         s.error_periods_done += 1.0;
+        s.episode_error_xy += xy;
+        s.episode_error_yaw += yaw;
+        s.episode_periods += 1.0;
     }
     s.error_xy_sum = 0.0;
     s.error_yaw_sum = 0.0;
@@ -744,6 +795,10 @@ fn reset_slot(slot: &mut EnvSlot, c: &Consts, ranges: &CommandRanges) {
     };
     slot.elapsed = 0;
     resample_command(slot, c, ranges);
+    // That flush closed the previous episode's last period.
+    slot.s.episode_error_xy = 0.0;
+    slot.s.episode_error_yaw = 0.0;
+    slot.s.episode_periods = 0.0;
     slot.s.push_time_left = uniform(&mut slot.rng, r.push_interval_s);
 }
 
@@ -870,7 +925,12 @@ fn bucket_model(
     let mut m = base.clone();
     let r = &cfg.randomization;
     let ngeom = usize::try_from(m.ngeom()).unwrap_or(0);
-    for g in (0..ngeom).filter(|&g| g != ids.floor_geom) {
+    // The floor too: MuJoCo mixes two geoms' friction by taking the larger
+    // one, so with the floor left at 1.0 every draw below 1.0 would have no
+    // effect; solref's damping ratio is averaged (equal mix weights), so
+    // setting both sides gives the contact exactly the drawn value. Each
+    // bucket is its own model copy, so the floor change stays in the bucket.
+    for g in 0..ngeom {
         if r.friction {
             m.geom_friction_mut()[g][0] = p.friction;
         }
@@ -966,6 +1026,7 @@ impl Go2VecEnv {
         let envs = (0..n)
             .map(|_| EnvSlot {
                 data: MjData::new(model0.clone()),
+                last_episode: EpisodeSummary::default(),
                 origin: [0.0; 3],
                 rng: ChaCha8Rng::seed_from_u64(0),
                 elapsed: 0,
@@ -1166,6 +1227,26 @@ impl Go2VecEnv {
             self.buffers.truncated[i] = u8::from(o.done && !term);
             if o.done {
                 done += 1;
+                let st = &slot.s;
+                let (mut exy, mut eyaw, mut np) = (
+                    st.episode_error_xy,
+                    st.episode_error_yaw,
+                    st.episode_periods,
+                );
+                if st.error_steps > 0.0 {
+                    exy += st.error_xy_sum / st.error_steps;
+                    eyaw += st.error_yaw_sum / st.error_steps;
+                    np += 1.0;
+                }
+                let np = np.max(1.0);
+                slot.last_episode = EpisodeSummary {
+                    length: st.episode_steps as u32,
+                    episode_return: st.episode_sums.iter().sum(),
+                    reward_terms: st.episode_sums.map(|x| x / len_s),
+                    error_vel_xy: exy / np,
+                    error_vel_yaw: eyaw / np,
+                    causes: o.causes,
+                };
                 for t in 0..NUM_TERMS {
                     self.logs.reward_sums[t] += slot.s.episode_sums[t] / len_s;
                 }
@@ -1230,6 +1311,12 @@ impl Go2VecEnv {
         for &i in &sc.env_ids {
             self.envs[i].origin = tc.env_origin(i);
         }
+    }
+
+    /// The last finished episode of env `i` (read it on the step it ended:
+    /// the next end overwrites it).
+    pub fn last_episode(&self, i: usize) -> &EpisodeSummary {
+        &self.envs[i].last_episode
     }
 
     /// Terrain level of every env (rough variant), for tests and logs.

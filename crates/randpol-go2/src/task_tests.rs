@@ -627,6 +627,7 @@ fn model_buckets_spread_friction_restitution_and_mass() {
     let env = Go2VecEnv::new(&cfg).unwrap();
     let ids = env.ids().clone();
     let b = env.buckets();
+    let b_copy = b.to_vec();
     assert_eq!(b.len(), 64);
     let fr: Vec<f64> = b.iter().map(|p| p.friction).collect();
     let re: Vec<f64> = b.iter().map(|p| p.restitution).collect();
@@ -665,6 +666,26 @@ fn model_buckets_spread_friction_restitution_and_mass() {
             close(total, 15.206408 + p.base_mass_add, 1e-9),
             "subtree mass {total}"
         );
+    }
+    // What the contacts see: MuJoCo takes the larger friction of the two
+    // geoms, so the floor must carry the draw as well.
+    let mut env = env;
+    let a = zeros(128);
+    for _ in 0..5 {
+        env.step(&a);
+    }
+    for i in [0, 5, 70] {
+        let p = b_copy[i % 64];
+        let d = env.data(i);
+        assert!(d.ncon() > 0);
+        for con in d.contact().iter() {
+            assert_eq!(con.friction[0], p.friction, "env {i}");
+            assert!(close(
+                con.solref[1],
+                restitution_to_dampratio(p.restitution),
+                1e-12
+            ));
+        }
     }
     // Different seeds draw different buckets.
     let mut env2 = Go2VecEnv::new(&cfg).unwrap();
