@@ -2,7 +2,7 @@
 //! runner sections plus the task, read from TOML that rejects unknown keys.
 
 use anyhow::{Context, Result, anyhow, bail};
-use randpol_core::config::{AlgorithmConfig, ModelConfig};
+use randpol_core::config::{AlgorithmConfig, CriticObs, ModelConfig};
 use randpol_core::runner::RunnerConfig;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -185,6 +185,41 @@ impl TrainConfig {
     pub fn to_toml(&self) -> String {
         toml::to_string_pretty(self).expect("a config always serializes")
     }
+
+    /// The network's input and output widths and its parameter counts, as
+    /// the runner would build it, without building the task or any buffers.
+    pub fn model_size(&self) -> ModelSize {
+        let spec = self.task.spec();
+        let critic_in_dim = match self.model.critic_obs {
+            CriticObs::Policy => spec.obs_dim,
+            CriticObs::Privileged => spec.critic_obs_dim,
+        };
+        let (trainable, total) = randpol_core::algo::model::parameter_counts(
+            self.algorithm.kind,
+            &self.model,
+            spec.obs_dim,
+            critic_in_dim,
+            spec.action_dim,
+        );
+        ModelSize {
+            obs_dim: spec.obs_dim,
+            critic_in_dim,
+            action_dim: spec.action_dim,
+            trainable,
+            total,
+        }
+    }
+}
+
+/// See [`TrainConfig::model_size`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ModelSize {
+    pub obs_dim: usize,
+    pub critic_in_dim: usize,
+    pub action_dim: usize,
+    pub trainable: usize,
+    /// Trainable plus frozen (RANDPOL's random hidden layers).
+    pub total: usize,
 }
 
 #[cfg(test)]

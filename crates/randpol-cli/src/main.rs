@@ -62,26 +62,15 @@ fn params(
     overrides: &[String],
 ) -> Result<()> {
     let cfg = config::TrainConfig::load(preset, file, overrides)?;
-    let spec = cfg.task.spec();
-    let critic_in = match cfg.model.critic_obs {
-        randpol_core::config::CriticObs::Policy => spec.obs_dim,
-        randpol_core::config::CriticObs::Privileged => spec.critic_obs_dim,
-    };
-    let (trainable, total) = randpol_core::algo::model::parameter_counts(
-        cfg.algorithm.kind,
-        &cfg.model,
-        spec.obs_dim,
-        critic_in,
-        spec.action_dim,
-    );
+    let size = cfg.model_size();
     let name = preset
         .map(str::to_string)
         .unwrap_or_else(|| file.unwrap().display().to_string());
     println!(
         "{name} ({:?}, obs {} / critic {} / actions {})",
-        cfg.algorithm.kind, spec.obs_dim, critic_in, spec.action_dim
+        cfg.algorithm.kind, size.obs_dim, size.critic_in_dim, size.action_dim
     );
-    println!("trainable parameters: {}", group_thousands(trainable));
-    println!("total parameters:     {}", group_thousands(total));
+    println!("trainable parameters: {}", group_thousands(size.trainable));
+    println!("total parameters:     {}", group_thousands(size.total));
     Ok(())
 }
