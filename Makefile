@@ -7,9 +7,11 @@ RUN_DIR ?= runs/main-$(shell date +%Y%m%d-%H%M%S)
 
 .PHONY: setup build run test bench lint
 
-# MuJoCo 3.17.0 into third_party/ (idempotent; see scripts/setup-mujoco.sh).
+# MuJoCo 3.17.0 and the figures' font into third_party/ (idempotent; see
+# scripts/setup-mujoco.sh and scripts/setup-fonts.sh).
 setup:
 	./scripts/setup-mujoco.sh
+	./scripts/setup-fonts.sh
 
 build: setup
 	$(CARGO) build --release --locked
