@@ -1,9 +1,10 @@
 //! The `randpol` run layer: configs and presets, the task registry, the
-//! training loop around the core's runner, and the benchmarks. `main.rs`
-//! only parses the command line and calls into here.
+//! training loop around the core's runner, the benchmarks and the report.
+//! `main.rs` only parses the command line and calls into here.
 
 pub mod bench;
 pub mod config;
+pub mod report;
 pub mod tasks;
 pub mod train;
 

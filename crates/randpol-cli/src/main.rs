@@ -1,11 +1,12 @@
-//! `randpol`: train RANDPOL and PPO, count parameters, benchmark the learning phase.
+//! `randpol`: train RANDPOL and PPO, count parameters, benchmark the learning
+//! phase, report tables and figures over runs.
 //!
 //! The binary only wires the crates together: the learning core
 //! (`randpol-core`) and the tasks (`randpol-pendulum`, ...).
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
-use randpol::{bench, config, group_thousands, train};
+use randpol::{bench, config, group_thousands, report, train};
 use std::path::PathBuf;
 
 #[derive(Parser)]
@@ -32,6 +33,8 @@ enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         overrides: Vec<String>,
     },
+    /// Tables I and II (mean ± std across seeds) and learning-curve figures over run directories.
+    Report(report::ReportArgs),
     /// Benchmarks.
     Bench {
         #[command(subcommand)]
@@ -48,6 +51,7 @@ fn main() {
             config,
             overrides,
         } => params(preset.as_deref(), config.as_deref(), &overrides),
+        Command::Report(args) => report::run(args),
         Command::Bench { what } => bench::run(what),
     };
     if let Err(e) = result {
