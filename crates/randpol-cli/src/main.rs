@@ -1,11 +1,12 @@
-//! `randpol`: train RANDPOL and PPO, count parameters, benchmark the learning phase.
+//! `randpol`: train RANDPOL and PPO, count parameters, benchmark the learning
+//! phase, report tables and figures over runs.
 //!
 //! The binary only wires the crates together: the learning core
 //! (`randpol-core`) and the tasks (`randpol-pendulum`, ...).
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
-use randpol::{bench, config, eval, group_thousands, train};
+use randpol::{bench, config, eval, group_thousands, report, train};
 use std::path::PathBuf;
 
 #[derive(Parser)]
@@ -35,6 +36,8 @@ enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         overrides: Vec<String>,
     },
+    /// Tables I and II (mean ± std across seeds) and learning-curve figures over run directories.
+    Report(report::ReportArgs),
     /// Benchmarks.
     Bench {
         #[command(subcommand)]
@@ -52,6 +55,7 @@ fn main() {
             config,
             overrides,
         } => params(preset.as_deref(), config.as_deref(), &overrides),
+        Command::Report(args) => report::run(args),
         Command::Bench { what } => bench::run(what),
     };
     if let Err(e) = result {
@@ -66,26 +70,15 @@ fn params(
     overrides: &[String],
 ) -> Result<()> {
     let cfg = config::TrainConfig::load(preset, file, overrides)?;
-    let spec = cfg.task.spec();
-    let critic_in = match cfg.model.critic_obs {
-        randpol_core::config::CriticObs::Policy => spec.obs_dim,
-        randpol_core::config::CriticObs::Privileged => spec.critic_obs_dim,
-    };
-    let (trainable, total) = randpol_core::algo::model::parameter_counts(
-        cfg.algorithm.kind,
-        &cfg.model,
-        spec.obs_dim,
-        critic_in,
-        spec.action_dim,
-    );
+    let size = cfg.model_size();
     let name = preset
         .map(str::to_string)
         .unwrap_or_else(|| file.unwrap().display().to_string());
     println!(
         "{name} ({:?}, obs {} / critic {} / actions {})",
-        cfg.algorithm.kind, spec.obs_dim, critic_in, spec.action_dim
+        cfg.algorithm.kind, size.obs_dim, size.critic_in_dim, size.action_dim
     );
-    println!("trainable parameters: {}", group_thousands(trainable));
-    println!("total parameters:     {}", group_thousands(total));
+    println!("trainable parameters: {}", group_thousands(size.trainable));
+    println!("total parameters:     {}", group_thousands(size.total));
     Ok(())
 }
