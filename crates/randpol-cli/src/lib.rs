@@ -6,6 +6,7 @@ pub mod bench;
 pub mod config;
 pub mod eval;
 pub mod report;
+pub mod sweep;
 pub mod tasks;
 pub mod train;
 

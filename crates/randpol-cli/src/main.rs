@@ -6,7 +6,7 @@
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
-use randpol::{bench, config, eval, group_thousands, report, train};
+use randpol::{bench, config, eval, group_thousands, report, sweep, train};
 use std::path::PathBuf;
 
 #[derive(Parser)]
@@ -38,6 +38,9 @@ enum Command {
     },
     /// Tables I and II (mean ± std across seeds) and learning-curve figures over run directories.
     Report(report::ReportArgs),
+    /// Train N seeds of a preset one after another (skipping finished ones,
+    /// resuming an interrupted one), evaluate each, and report.
+    Sweep(sweep::SweepArgs),
     /// Benchmarks.
     Bench {
         #[command(subcommand)]
@@ -56,6 +59,7 @@ fn main() {
             overrides,
         } => params(preset.as_deref(), config.as_deref(), &overrides),
         Command::Report(args) => report::run(args),
+        Command::Sweep(args) => sweep::run(args),
         Command::Bench { what } => bench::run(what),
     };
     if let Err(e) = result {

@@ -1,0 +1,136 @@
+//! `randpol sweep`: the seeds of one preset, one after another, into one
+//! parent folder, then each seed's evaluation and the report over all of
+//! them. A rerun after a crash (or Ctrl-C) skips finished seeds and resumes
+//! the interrupted one from its last complete checkpoint, so a five-seed
+//! reproduction survives anything short of losing the disk.
+
+use anyhow::{Context, Result};
+use clap::Args;
+use std::path::{Path, PathBuf};
+
+use crate::config::TrainConfig;
+use crate::train::{TrainArgs, list_checkpoints};
+
+#[derive(Args, Debug, Clone)]
+pub struct SweepArgs {
+    /// A preset from configs/.
+    #[arg(long)]
+    pub preset: Option<String>,
+    /// A TOML config file (instead of --preset).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Override one config key for every seed (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub overrides: Vec<String>,
+    /// How many seeds: 1, 2, ... N (or --first-seed onwards).
+    #[arg(long, default_value_t = 5)]
+    pub seeds: u64,
+    #[arg(long, default_value_t = 1)]
+    pub first_seed: u64,
+    /// Parent folder (default runs/sweep-<preset>); seed s trains into <parent>/<name>-s<s>.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Skip the evaluation of each seed.
+    #[arg(long)]
+    pub no_eval: bool,
+    /// Episodes per evaluation.
+    #[arg(long, default_value_t = 250)]
+    pub eval_episodes: usize,
+    #[arg(long, default_value_t = 10)]
+    pub log_interval: usize,
+}
+
+/// The iteration of the newest checkpoint that reads back whole.
+fn finished_iteration(dir: &Path) -> Option<usize> {
+    list_checkpoints(dir)
+        .into_iter()
+        .find(|(_, p)| randpol_core::checkpoint::verify(p).is_ok())
+        .map(|(it, _)| it)
+}
+
+pub fn run(args: SweepArgs) -> Result<()> {
+    let name = args
+        .preset
+        .clone()
+        .or_else(|| {
+            args.config
+                .as_ref()
+                .and_then(|p| p.file_stem())
+                .map(|s| s.to_string_lossy().into_owned())
+        })
+        .context("sweep needs --preset or --config")?;
+    // Fails on a bad key before the first seed starts.
+    let cfg = TrainConfig::load(
+        args.preset.as_deref(),
+        args.config.as_deref(),
+        &args.overrides,
+    )?;
+    let parent = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("runs/sweep-{name}")));
+    std::fs::create_dir_all(&parent)
+        .with_context(|| format!("cannot create {}", parent.display()))?;
+    let max_it = cfg.runner.max_iterations;
+    let mut dirs = Vec::new();
+    for seed in args.first_seed..args.first_seed + args.seeds {
+        let dir = parent.join(format!("{name}-s{seed}"));
+        match finished_iteration(&dir) {
+            Some(it) if it >= max_it => {
+                println!(
+                    "sweep: seed {seed} already finished ({}), skipping",
+                    dir.display()
+                );
+            }
+            Some(it) => {
+                println!(
+                    "sweep: seed {seed} stopped at iteration {it}; resuming {}",
+                    dir.display()
+                );
+                crate::train::run(TrainArgs {
+                    preset: None,
+                    config: None,
+                    overrides: Vec::new(),
+                    seed: None,
+                    out: None,
+                    resume: Some(dir.clone()),
+                    log_interval: args.log_interval,
+                    stop_after: None,
+                })?;
+            }
+            None => {
+                println!("sweep: seed {seed} -> {}", dir.display());
+                // A directory with metrics but no complete checkpoint holds
+                // nothing to resume: start that seed over.
+                if dir.exists() && list_checkpoints(&dir).is_empty() {
+                    std::fs::remove_dir_all(&dir)
+                        .with_context(|| format!("cannot clear {}", dir.display()))?;
+                }
+                crate::train::run(TrainArgs {
+                    preset: args.preset.clone(),
+                    config: args.config.clone(),
+                    overrides: args.overrides.clone(),
+                    seed: Some(seed),
+                    out: Some(dir.clone()),
+                    resume: None,
+                    log_interval: args.log_interval,
+                    stop_after: None,
+                })?;
+            }
+        }
+        if !args.no_eval && !dir.join("eval.json").is_file() {
+            crate::eval::run(crate::eval::EvalArgs {
+                target: dir.clone(),
+                episodes: args.eval_episodes,
+                seed: 1000,
+                no_randomization: false,
+                out: None,
+            })?;
+        }
+        dirs.push(dir);
+    }
+    crate::report::run(crate::report::ReportArgs {
+        run_dirs: dirs,
+        out: Some(parent.join("report")),
+    })
+}
