@@ -5,6 +5,7 @@
 pub mod bench;
 pub mod config;
 pub mod tasks;
+pub mod tensorboard;
 pub mod train;
 
 /// `1234567` -> `"1,234,567"`.
