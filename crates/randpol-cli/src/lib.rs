@@ -4,6 +4,7 @@
 
 pub mod bench;
 pub mod config;
+pub mod metrics;
 pub mod tasks;
 pub mod tensorboard;
 pub mod train;
