@@ -4,6 +4,8 @@
 
 pub mod bench;
 pub mod config;
+pub mod console;
+pub mod interrupt;
 pub mod metrics;
 pub mod tasks;
 pub mod tensorboard;

@@ -41,18 +41,22 @@ enum Command {
 
 fn main() {
     let cli = Cli::parse();
-    let result: Result<()> = match cli.command {
-        Command::Train(args) => train::run(args),
+    let result: Result<i32> = match cli.command {
+        Command::Train(args) => train::run(args).map(train::Outcome::exit_code),
         Command::Params {
             preset,
             config,
             overrides,
-        } => params(preset.as_deref(), config.as_deref(), &overrides),
-        Command::Bench { what } => bench::run(what),
+        } => params(preset.as_deref(), config.as_deref(), &overrides).map(|()| 0),
+        Command::Bench { what } => bench::run(what).map(|()| 0),
     };
-    if let Err(e) = result {
-        eprintln!("error: {e:#}");
-        std::process::exit(1);
+    match result {
+        Ok(0) => {}
+        Ok(code) => std::process::exit(code),
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            std::process::exit(1);
+        }
     }
 }
 

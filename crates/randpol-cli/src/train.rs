@@ -1,6 +1,8 @@
 //! `randpol train`: a run directory with the resolved config, `metrics.csv`
-//! (one row per iteration, every logged scalar) and atomic checkpoints;
-//! `--resume` continues from the newest checkpoint that reads back whole.
+//! and a TensorBoard event file (one row / record per iteration, every
+//! logged scalar) and atomic checkpoints; `--resume` continues from the
+//! newest checkpoint that reads back whole. Ctrl-C stops after the
+//! iteration in flight, saves it and exits with status 130.
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
@@ -10,6 +12,10 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use crate::config::TrainConfig;
+use crate::console::{self, Console, or_dash};
+use crate::interrupt;
+use crate::metrics::MetricsCsv;
+use crate::tensorboard::{self, EventWriter};
 
 #[derive(Args, Debug, Clone)]
 pub struct TrainArgs {
@@ -30,90 +36,12 @@ pub struct TrainArgs {
     /// Continue the run in this directory from its newest complete checkpoint.
     #[arg(long, value_name = "RUN_DIR")]
     pub resume: Option<PathBuf>,
-    /// Print a line every this many iterations.
+    /// Print a summary every this many iterations.
     #[arg(long, default_value_t = 10)]
     pub log_interval: usize,
     /// Stop after this many iterations in this invocation (for tests and smoke runs).
     #[arg(long, hide = true)]
     pub stop_after: Option<usize>,
-}
-
-/// Metrics kept in memory and rewritten atomically, so a kill never leaves a torn row.
-struct MetricsCsv {
-    path: PathBuf,
-    columns: Vec<String>,
-    rows: Vec<Vec<(String, f64)>>,
-}
-
-impl MetricsCsv {
-    fn open(path: PathBuf, keep_through_iteration: usize) -> Result<Self> {
-        let mut m = MetricsCsv {
-            path,
-            columns: Vec::new(),
-            rows: Vec::new(),
-        };
-        if let Ok(text) = std::fs::read_to_string(&m.path) {
-            let mut lines = text.lines();
-            if let Some(h) = lines.next() {
-                m.columns = h.split(',').map(str::to_string).collect();
-                for line in lines {
-                    let vals: Vec<&str> = line.split(',').collect();
-                    if vals.len() != m.columns.len() {
-                        continue;
-                    }
-                    let row: Vec<(String, f64)> = m
-                        .columns
-                        .iter()
-                        .zip(vals)
-                        .filter(|(_, v)| !v.is_empty())
-                        .filter_map(|(c, v)| v.parse().ok().map(|x| (c.clone(), x)))
-                        .collect();
-                    let it = row
-                        .iter()
-                        .find(|(c, _)| c == "iteration")
-                        .map(|x| x.1 as usize)
-                        .unwrap_or(0);
-                    if it <= keep_through_iteration {
-                        m.rows.push(row);
-                    }
-                }
-            }
-        }
-        Ok(m)
-    }
-
-    fn push(&mut self, row: Vec<(String, f64)>) -> Result<()> {
-        for (k, _) in &row {
-            if !self.columns.contains(k) {
-                self.columns.push(k.clone());
-            }
-        }
-        self.rows.push(row);
-        let mut out = self.columns.join(",");
-        out.push('\n');
-        for r in &self.rows {
-            let line: Vec<String> = self
-                .columns
-                .iter()
-                .map(|c| {
-                    r.iter()
-                        .find(|(k, _)| k == c)
-                        .map(|(_, v)| format!("{v}"))
-                        .unwrap_or_default()
-                })
-                .collect();
-            out.push_str(&line.join(","));
-            out.push('\n');
-        }
-        checkpoint::write_atomic(&self.path, out.as_bytes())
-            .with_context(|| format!("cannot write {}", self.path.display()))
-    }
-}
-
-/// A statistic that may not exist yet (no finished episode), for the console.
-fn or_dash(v: Option<f64>, decimals: usize) -> String {
-    v.map(|x| format!("{x:.decimals$}"))
-        .unwrap_or_else(|| "-".into())
 }
 
 fn checkpoint_path(dir: &Path, iteration: usize) -> PathBuf {
@@ -141,6 +69,8 @@ pub fn list_checkpoints(run_dir: &Path) -> Vec<(usize, PathBuf)> {
     v
 }
 
+/// One metrics row; `iteration` comes first, the TensorBoard step, which
+/// the event file does not repeat as a scalar.
 fn row(log: &IterationLog, steps_per_iter: usize, elapsed: f64) -> Vec<(String, f64)> {
     let mut r = vec![
         ("iteration".to_string(), log.iteration as f64),
@@ -151,7 +81,25 @@ fn row(log: &IterationLog, steps_per_iter: usize, elapsed: f64) -> Vec<(String, 
     r
 }
 
-pub fn run(args: TrainArgs) -> Result<()> {
+/// How a run that did not fail ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Outcome {
+    /// Reached `max_iterations` or `--stop-after`.
+    Completed,
+    /// Stopped by a signal after saving the last finished iteration.
+    Interrupted,
+}
+
+impl Outcome {
+    pub fn exit_code(self) -> i32 {
+        match self {
+            Outcome::Completed => 0,
+            Outcome::Interrupted => interrupt::EXIT_CODE,
+        }
+    }
+}
+
+pub fn run(args: TrainArgs) -> Result<Outcome> {
     let (cfg, run_dir, resuming) = match &args.resume {
         Some(dir) => {
             if args.preset.is_some() || args.config.is_some() || !args.overrides.is_empty() {
@@ -241,81 +189,144 @@ pub fn run(args: TrainArgs) -> Result<()> {
         }
     }
     let mut metrics = MetricsCsv::open(run_dir.join("metrics.csv"), runner.iteration)?;
+    let mut events = EventWriter::create(&run_dir).with_context(|| {
+        format!(
+            "cannot create a TensorBoard event file in {}",
+            run_dir.display()
+        )
+    })?;
+    // A run killed without its final checkpoint logged iterations past the
+    // one resumed from; this run logs them again (with the same values,
+    // resume being bit-identical), and the marker makes TensorBoard drop
+    // the old copies. A fresh run over an unfinished one (no checkpoint,
+    // so allowed) marks step 1, which retires the old file whole, as the
+    // CSV's rows are.
+    events
+        .write_restart(runner.iteration as i64 + 1, tensorboard::unix_time())
+        .with_context(|| format!("cannot write {}", events.path().display()))?;
     let steps_per_iter = runner.steps_per_iteration();
     let max_it = cfg.runner.max_iterations;
+    let elapsed_before = metrics.last("time_elapsed").unwrap_or(0.0);
+    // Installed only now: until here nothing needs saving, and a signal's
+    // default action ends setup (the MuJoCo build, say) at once.
+    if let Err(e) = interrupt::install() {
+        eprintln!(
+            "warning: cannot catch Ctrl-C ({e}); an interrupt will end training without a final checkpoint"
+        );
+    }
+    interrupt::reset();
+    let mut console = Console::new(runner.iteration, max_it);
     let start = Instant::now();
-    let elapsed_before = metrics
-        .rows
-        .last()
-        .and_then(|r| r.iter().find(|(k, _)| k == "time_elapsed"))
-        .map(|x| x.1)
-        .unwrap_or(0.0);
+    let mut last_saved = runner.iteration;
     let mut done_here = 0;
     let mut last_log: Option<IterationLog> = None;
-    while runner.iteration < max_it {
-        let log = runner
-            .run_iteration()
+    while runner.iteration < max_it && !interrupt::requested() {
+        interrupt::in_iteration(true);
+        let log = runner.run_iteration();
+        interrupt::in_iteration(false);
+        let log = log
             .map_err(anyhow::Error::msg)
             .with_context(|| format!("training {}", run_dir.display()))?;
         let elapsed = elapsed_before + start.elapsed().as_secs_f64();
-        metrics.push(row(&log, steps_per_iter, elapsed))?;
+        let r = row(&log, steps_per_iter, elapsed);
+        metrics.push(&r)?;
+        events
+            .write_scalars(log.iteration as i64, tensorboard::unix_time(), &r[1..])
+            .with_context(|| format!("cannot write {}", events.path().display()))?;
         if log.iteration % cfg.runner.save_interval == 0 || log.iteration == max_it {
-            checkpoint::save(
-                &checkpoint_path(&run_dir, log.iteration),
-                &runner,
-                &config_text,
-            )?;
+            save(&run_dir, &runner, &config_text, &mut metrics, &mut events)?;
+            last_saved = log.iteration;
         }
+        done_here += 1;
+        let eta = console::eta_secs(
+            start.elapsed().as_secs_f64(),
+            done_here,
+            max_it - log.iteration,
+        );
+        console.iteration(&log, steps_per_iter, eta);
         if log.iteration % args.log_interval.max(1) == 0 || log.iteration == max_it {
-            println!(
-                "it {:>5}/{max_it} | steps {:>10} | mean reward {:>9} | ep len {:>6} | {:>8.0} steps/s | collect {:.3}s learn {:.3}s",
-                log.iteration,
-                log.total_steps,
-                or_dash(log.mean_reward, 2),
-                or_dash(log.mean_episode_length, 1),
-                steps_per_iter as f64 / (log.collection_time + log.learning_time),
-                log.collection_time,
-                log.learning_time,
-            );
+            if !console.is_bar() {
+                console.print(&console::plain_line(&log, max_it, steps_per_iter));
+            }
+            console.print(&console::summary_block(
+                &log,
+                max_it,
+                steps_per_iter,
+                elapsed,
+                eta,
+            ));
         }
         last_log = Some(log);
-        done_here += 1;
         if args.stop_after.is_some_and(|n| done_here >= n) {
             break;
         }
     }
+    // A signal during the last iteration of the run changes nothing: the
+    // run is complete and saved.
+    let interrupted = interrupt::requested() && runner.iteration < max_it;
+    if interrupted && last_saved != runner.iteration {
+        save(&run_dir, &runner, &config_text, &mut metrics, &mut events)?;
+        last_saved = runner.iteration;
+    }
+    metrics.sync()?;
+    events
+        .sync()
+        .with_context(|| format!("cannot sync {}", events.path().display()))?;
+    console.finish();
     if let Some(log) = last_log {
         let (trainable, total) = (
             runner.model().layout().total,
             runner.model().layout().total + runner.model().frozen_layout().total,
         );
-        println!();
-        println!(
-            "| run | iterations | env steps | mean reward (last 100 episodes) | mean episode length | learning s/iter | trainable | total | wall-clock s |"
+        console.print("");
+        console.print(
+            "| run | iterations | env steps | mean reward (last 100 episodes) | mean episode length | learning s/iter | trainable | total | wall-clock s |",
         );
-        println!("|---|---|---|---|---|---|---|---|---|");
-        let learn_mean = metrics
-            .rows
-            .iter()
-            .filter_map(|r| {
-                r.iter()
-                    .find(|(k, _)| k == "Perf/learning_time")
-                    .map(|x| x.1)
-            })
-            .sum::<f64>()
-            / metrics.rows.len().max(1) as f64;
-        println!(
+        console.print("|---|---|---|---|---|---|---|---|---|");
+        console.print(&format!(
             "| {} | {} | {} | {} | {} | {:.4} | {} | {} | {:.1} |",
             run_dir.display(),
             log.iteration,
             log.total_steps,
             or_dash(log.mean_reward, 2),
             or_dash(log.mean_episode_length, 1),
-            learn_mean,
+            metrics.mean("Perf/learning_time").unwrap_or(0.0),
             crate::group_thousands(trainable),
             crate::group_thousands(total),
             elapsed_before + start.elapsed().as_secs_f64(),
-        );
+        ));
     }
-    Ok(())
+    if !interrupted {
+        return Ok(Outcome::Completed);
+    }
+    console.print("");
+    if last_saved == 0 {
+        console.print("stopped before the first iteration finished; nothing to resume");
+    } else {
+        console.print(&format!(
+            "stopped at iteration {last_saved}/{max_it}; saved {}\ncontinue with: randpol train --resume {}",
+            checkpoint_path(&run_dir, last_saved).display(),
+            run_dir.display()
+        ));
+    }
+    Ok(Outcome::Interrupted)
+}
+
+/// A checkpoint, with the rows logged so far forced to disk alongside it.
+fn save(
+    run_dir: &Path,
+    runner: &OnPolicyRunner,
+    config_text: &str,
+    metrics: &mut MetricsCsv,
+    events: &mut EventWriter,
+) -> Result<()> {
+    checkpoint::save(
+        &checkpoint_path(run_dir, runner.iteration),
+        runner,
+        config_text,
+    )?;
+    metrics.sync()?;
+    events
+        .sync()
+        .with_context(|| format!("cannot sync {}", events.path().display()))
 }

@@ -2,7 +2,9 @@
 
 mod common;
 
-use std::process::Command;
+use common::tfevents;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
 
 fn randpol(args: &[&str]) -> (bool, String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_randpol"))
@@ -14,6 +16,16 @@ fn randpol(args: &[&str]) -> (bool, String, String) {
         String::from_utf8_lossy(&out.stdout).into_owned(),
         String::from_utf8_lossy(&out.stderr).into_owned(),
     )
+}
+
+fn list_dir(dir: &std::path::Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().into_string().unwrap())
+        .collect();
+    v.sort();
+    v
 }
 
 #[test]
@@ -98,6 +110,210 @@ fn train_writes_a_run_directory_and_resumes_it() {
     );
     let csv = std::fs::read_to_string(out.join("metrics.csv")).unwrap();
     assert_eq!(csv.lines().count(), 7, "{csv}");
+}
+
+#[test]
+fn train_logs_the_same_scalars_to_tensorboard_as_to_metrics_csv() {
+    let dir = common::temp_dir("tb");
+    let out = dir.join("run");
+    let o = out.to_str().unwrap();
+    // First an unfinished run of another seed that leaves no checkpoint, so
+    // a fresh run may reuse the folder: its rows and events must not show.
+    let (ok, _, err) = randpol(&[
+        "train",
+        "--preset",
+        "pendulum-ppo",
+        "--out",
+        o,
+        "--seed",
+        "7",
+        "--stop-after",
+        "3",
+    ]);
+    assert!(ok, "{err}");
+    assert!(list_dir(&out.join("checkpoints")).is_empty());
+    let (ok, stdout, err) = randpol(&[
+        "train",
+        "--preset",
+        "pendulum-ppo",
+        "--out",
+        o,
+        "--set",
+        "runner.max_iterations=5",
+        "--log-interval",
+        "2",
+    ]);
+    assert!(ok, "{err}");
+    // Not a terminal: plain lines and the summary block, no bar.
+    assert!(stdout.contains("it     2/5 |"), "{stdout}");
+    assert!(stdout.contains("Learning iteration 4/5"), "{stdout}");
+    assert!(stdout.contains("Episode_Reward/pendulum_cost:"), "{stdout}");
+    assert!(!stdout.contains('\x1b'), "escape codes in a pipe: {stdout}");
+
+    let (header, rows) = common::read_metrics(&out.join("metrics.csv"));
+    assert_eq!(tfevents::files(&out).len(), 2);
+    let events = tfevents::run_events(&out);
+    assert_eq!(rows.len(), 5);
+    assert_eq!(events.len(), rows.len());
+    for (row, ev) in rows.iter().zip(&events) {
+        assert_eq!(row[0], Some(ev.step as f64));
+        let want: Vec<(String, f32)> = header
+            .iter()
+            .zip(row)
+            .skip(1)
+            .filter_map(|(k, v)| v.map(|v| (k.clone(), v as f32)))
+            .collect();
+        let mut got = ev.values.clone();
+        got.sort_by(|a, b| a.0.cmp(&b.0));
+        let mut want = want;
+        want.sort_by(|a, b| a.0.cmp(&b.0));
+        assert_eq!(got, want, "step {}", ev.step);
+        assert!(ev.value("Loss/value").is_some() && ev.value("iteration").is_none());
+    }
+    let steps: Vec<i64> = events.iter().map(|e| e.step).collect();
+    assert_eq!(steps, vec![1, 2, 3, 4, 5]);
+    assert!(events.windows(2).all(|w| w[0].wall_time <= w[1].wall_time));
+}
+
+#[cfg(unix)]
+#[test]
+fn ctrl_c_saves_the_last_iteration_and_the_run_resumes_from_it() {
+    let dir = common::temp_dir("sigint");
+    let out = dir.join("run");
+    let o = out.to_str().unwrap();
+    let log = std::fs::File::create(dir.join("stdout.txt")).unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_randpol"))
+        .args([
+            "train",
+            "--preset",
+            "pendulum-ppo",
+            "--out",
+            o,
+            "--set",
+            "runner.max_iterations=100000",
+            // No periodic checkpoint: the one found afterwards must be the
+            // one written on the way out.
+            "--set",
+            "runner.save_interval=100000",
+        ])
+        .stdout(Stdio::from(log))
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let csv = out.join("metrics.csv");
+    let t0 = Instant::now();
+    loop {
+        let rows = std::fs::read_to_string(&csv).map_or(0, |t| t.lines().count().saturating_sub(1));
+        if rows >= 3 {
+            break;
+        }
+        if let Some(s) = child.try_wait().unwrap() {
+            panic!("randpol exited early with {s}");
+        }
+        assert!(t0.elapsed() < Duration::from_secs(60), "no rows after 60 s");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    assert_eq!(unsafe { libc::kill(child.id() as i32, libc::SIGINT) }, 0);
+    let t1 = Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        if t1.elapsed() > Duration::from_secs(30) {
+            let _ = child.kill();
+            panic!("randpol did not stop within 30 s of SIGINT");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let stdout = std::fs::read_to_string(dir.join("stdout.txt")).unwrap();
+    let mut stderr = String::new();
+    std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut stderr).unwrap();
+    assert_eq!(status.code(), Some(130), "{stdout}\n{stderr}");
+
+    let (_, rows) = common::read_metrics(&csv);
+    let last = rows.last().unwrap()[0].unwrap() as usize;
+    assert_eq!(last, rows.len(), "rows 1..=last, none missing");
+    assert_eq!(
+        list_dir(&out.join("checkpoints")),
+        vec![format!("model_{last:06}.safetensors")]
+    );
+    assert!(
+        stdout.contains(&format!("stopped at iteration {last}/100000"))
+            && stdout.contains(&format!("randpol train --resume {o}")),
+        "{stdout}"
+    );
+    let steps: Vec<i64> = tfevents::run_events(&out).iter().map(|e| e.step).collect();
+    assert_eq!(steps, (1..=last as i64).collect::<Vec<_>>());
+
+    let (ok, stdout, err) = randpol(&["train", "--resume", o, "--stop-after", "2"]);
+    assert!(ok, "{err}");
+    assert!(
+        stdout.contains(&format!("from iteration {last} ")),
+        "{stdout}"
+    );
+    let (_, rows) = common::read_metrics(&csv);
+    let iterations: Vec<usize> = rows.iter().map(|r| r[0].unwrap() as usize).collect();
+    assert_eq!(iterations, (1..=last + 2).collect::<Vec<_>>());
+    // A stop by signal leaves no overlap; the restart marker drops nothing.
+    let files = tfevents::files(&out);
+    assert_eq!(files.len(), 2);
+    let resumed = tfevents::read(&files[1]).unwrap();
+    assert_eq!(resumed[1].session_status, Some(1));
+    assert_eq!(resumed[1].step, last as i64 + 1);
+    assert_eq!(tfevents::read(&files[0]).unwrap().len(), last + 2);
+    let steps: Vec<i64> = tfevents::run_events(&out).iter().map(|e| e.step).collect();
+    assert_eq!(steps, (1..=last as i64 + 2).collect::<Vec<_>>());
+}
+
+#[test]
+fn a_resume_past_a_lost_tail_logs_those_iterations_again_identically() {
+    let dir = common::temp_dir("tail");
+    let out = dir.join("run");
+    let o = out.to_str().unwrap();
+    // --stop-after leaves iterations 6..=8 logged but not checkpointed,
+    // as a kill -9 would.
+    let (ok, _, err) = randpol(&[
+        "train",
+        "--preset",
+        "pendulum-ppo",
+        "--out",
+        o,
+        "--set",
+        "runner.max_iterations=10",
+        "--set",
+        "runner.save_interval=5",
+        "--stop-after",
+        "8",
+    ]);
+    assert!(ok, "{err}");
+    let (header, before) = common::read_metrics(&out.join("metrics.csv"));
+    let first = tfevents::read(&tfevents::files(&out)[0]).unwrap();
+    // Version, restart marker at 1, iterations 1..=8: `first[1 + it]`.
+    assert_eq!(first.len(), 10);
+    assert_eq!((first[1].session_status, first[1].step), (Some(1), 1));
+    let (ok, stdout, err) = randpol(&["train", "--resume", o]);
+    assert!(ok, "{err}");
+    assert!(stdout.contains("from iteration 5 "), "{stdout}");
+    let (header_after, after) = common::read_metrics(&out.join("metrics.csv"));
+    assert_eq!(header_after, header);
+    assert_eq!(after.len(), 10);
+    let events = tfevents::run_events(&out);
+    let steps: Vec<i64> = events.iter().map(|e| e.step).collect();
+    assert_eq!(steps, (1..=10).collect::<Vec<_>>());
+    // Timings differ between the two runs; everything learned does not.
+    let learned = |k: &&String| !k.starts_with("Perf/") && *k != "time_elapsed";
+    for it in 6..=8 {
+        for (c, k) in header.iter().enumerate().filter(|(_, k)| learned(k)) {
+            assert_eq!(before[it - 1][c], after[it - 1][c], "{k} at {it}");
+            assert_eq!(
+                first[1 + it].value(k),
+                events[it - 1].value(k),
+                "{k} at {it}"
+            );
+        }
+        assert_eq!(first[1 + it].step, it as i64);
+        assert!(events[it - 1].wall_time > first[1 + it].wall_time);
+    }
 }
 
 #[test]
