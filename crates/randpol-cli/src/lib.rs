@@ -4,10 +4,14 @@
 
 pub mod bench;
 pub mod config;
+pub mod console;
 pub mod eval;
+pub mod interrupt;
+pub mod metrics;
 pub mod report;
 pub mod sweep;
 pub mod tasks;
+pub mod tensorboard;
 pub mod train;
 
 /// `1234567` -> `"1,234,567"`.

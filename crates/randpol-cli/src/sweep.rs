@@ -9,7 +9,7 @@ use clap::Args;
 use std::path::{Path, PathBuf};
 
 use crate::config::TrainConfig;
-use crate::train::{TrainArgs, list_checkpoints};
+use crate::train::{Outcome, TrainArgs, list_checkpoints};
 
 #[derive(Args, Debug, Clone)]
 pub struct SweepArgs {
@@ -48,7 +48,9 @@ fn finished_iteration(dir: &Path) -> Option<usize> {
         .map(|(it, _)| it)
 }
 
-pub fn run(args: SweepArgs) -> Result<()> {
+/// Returns the process exit code: 0, or the interrupt code when a signal
+/// stopped a seed (its checkpoint is saved; rerun the same command).
+pub fn run(args: SweepArgs) -> Result<i32> {
     let name = args
         .preset
         .clone()
@@ -75,6 +77,7 @@ pub fn run(args: SweepArgs) -> Result<()> {
     let mut dirs = Vec::new();
     for seed in args.first_seed..args.first_seed + args.seeds {
         let dir = parent.join(format!("{name}-s{seed}"));
+        let mut outcome = Outcome::Completed;
         match finished_iteration(&dir) {
             Some(it) if it >= max_it => {
                 println!(
@@ -87,7 +90,7 @@ pub fn run(args: SweepArgs) -> Result<()> {
                     "sweep: seed {seed} stopped at iteration {it}; resuming {}",
                     dir.display()
                 );
-                crate::train::run(TrainArgs {
+                outcome = crate::train::run(TrainArgs {
                     preset: None,
                     config: None,
                     overrides: Vec::new(),
@@ -106,7 +109,7 @@ pub fn run(args: SweepArgs) -> Result<()> {
                     std::fs::remove_dir_all(&dir)
                         .with_context(|| format!("cannot clear {}", dir.display()))?;
                 }
-                crate::train::run(TrainArgs {
+                outcome = crate::train::run(TrainArgs {
                     preset: args.preset.clone(),
                     config: args.config.clone(),
                     overrides: args.overrides.clone(),
@@ -117,6 +120,10 @@ pub fn run(args: SweepArgs) -> Result<()> {
                     stop_after: None,
                 })?;
             }
+        }
+        if outcome == Outcome::Interrupted {
+            println!("sweep: stopped; rerun the same command to continue where it stopped");
+            return Ok(outcome.exit_code());
         }
         if !args.no_eval && !dir.join("eval.json").is_file() {
             crate::eval::run(crate::eval::EvalArgs {
@@ -132,5 +139,6 @@ pub fn run(args: SweepArgs) -> Result<()> {
     crate::report::run(crate::report::ReportArgs {
         run_dirs: dirs,
         out: Some(parent.join("report")),
-    })
+    })?;
+    Ok(0)
 }
