@@ -360,13 +360,33 @@ fn the_flat_go2_task_trains_end_to_end_on_mujoco() {
     let csv = std::fs::read_to_string(out.join("metrics.csv")).unwrap();
     let header = csv.lines().next().unwrap();
     assert!(header.contains("Curriculum/lin_vel_x_max"), "{header}");
-    // The paper presets name the rough variant, which is refused clearly until it exists.
+    // The paper presets name the rough variant: a tiny run on the terrain
+    // logs the terrain curriculum.
+    let rough = dir.join("rough");
     let (ok, _, err) = randpol(&[
         "train",
         "--preset",
         "go2-randpol-paper",
         "--out",
-        dir.join("rough").to_str().unwrap(),
+        rough.to_str().unwrap(),
+        "--set",
+        "task.num_envs=16",
+        "--set",
+        "runner.max_iterations=1",
+        "--set",
+        "algorithm.num_steps_per_env=4",
+        "--set",
+        "task.terrain.num_rows=3",
+        "--set",
+        "task.terrain.num_cols=4",
     ]);
-    assert!(!ok && err.contains("rough"), "{err}");
+    assert!(ok, "{err}");
+    let csv = std::fs::read_to_string(rough.join("metrics.csv")).unwrap();
+    assert!(
+        csv.lines()
+            .next()
+            .unwrap()
+            .contains("Curriculum/terrain_levels"),
+        "{csv}"
+    );
 }

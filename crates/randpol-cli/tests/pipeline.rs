@@ -1,0 +1,254 @@
+//! The run lifecycle end to end through the binary: train -> eval -> report
+//! on the Go2 task, and a sweep that skips finished seeds and resumes an
+//! interrupted one.
+
+mod common;
+
+use std::path::Path;
+use std::process::Command;
+
+fn randpol(args: &[&str]) -> (bool, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_randpol"))
+        .args(args)
+        .output()
+        .expect("run randpol");
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn tiny_go2(preset: &str, out: &Path, seed: &str) {
+    let (ok, _, err) = randpol(&[
+        "train",
+        "--preset",
+        preset,
+        "--out",
+        out.to_str().unwrap(),
+        "--seed",
+        seed,
+        "--set",
+        "task.num_envs=16",
+        "--set",
+        "runner.max_iterations=3",
+        "--set",
+        "algorithm.num_steps_per_env=8",
+    ]);
+    assert!(ok, "{err}");
+}
+
+/// Last non-empty value of `column` in a run's metrics.csv.
+fn last_value(run: &Path, column: &str) -> f64 {
+    let text = std::fs::read_to_string(run.join("metrics.csv")).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let k = header.iter().position(|c| *c == column).unwrap();
+    lines
+        .filter_map(|l| l.split(',').nth(k).and_then(|v| v.parse::<f64>().ok()))
+        .last()
+        .unwrap()
+}
+
+fn png_ok(path: &Path) {
+    let bytes = std::fs::read(path).unwrap();
+    assert!(
+        bytes.starts_with(b"\x89PNG\r\n\x1a\n"),
+        "{}",
+        path.display()
+    );
+    assert!(
+        bytes.len() > 10_000,
+        "{} is {} bytes",
+        path.display(),
+        bytes.len()
+    );
+}
+
+#[test]
+fn train_eval_report_on_the_go2_task() {
+    let root = common::temp_dir("pipeline");
+    let runs = [
+        ("go2-randpol-flat", root.join("rp-s1"), "1"),
+        ("go2-randpol-flat", root.join("rp-s2"), "2"),
+        ("go2-ppo-flat", root.join("ppo-s1"), "1"),
+    ];
+    for (preset, dir, seed) in &runs {
+        tiny_go2(preset, dir, seed);
+        let names: Vec<String> = std::fs::read_dir(dir)
+            .unwrap()
+            .flatten()
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .collect();
+        for want in ["config.toml", "metrics.csv", "checkpoints"] {
+            assert!(
+                names.iter().any(|n| n == want),
+                "{want} missing in {names:?}"
+            );
+        }
+        assert!(
+            names.iter().any(|n| n.starts_with("events.out.tfevents.")),
+            "{names:?}"
+        );
+        assert!(dir.join("checkpoints/model_000003.safetensors").is_file());
+    }
+
+    // Eval: the fixed grid, 25 episodes = one per command.
+    let (ok, stdout, err) = randpol(&["eval", runs[0].1.to_str().unwrap(), "--episodes", "25"]);
+    assert!(ok, "{err}");
+    assert!(
+        stdout.contains("| mean reward | linear tracking |"),
+        "{stdout}"
+    );
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(runs[0].1.join("eval.json")).unwrap())
+            .unwrap();
+    assert_eq!(v["episodes"], 25);
+    assert_eq!(v["iteration"], 3);
+    assert_eq!(v["per_command"].as_array().unwrap().len(), 25);
+    let lin = v["track_lin_vel_xy"].as_f64().unwrap();
+    let falls = v["fall_fraction"].as_f64().unwrap();
+    assert!((0.0..=1.5).contains(&lin), "{lin}");
+    assert!((0.0..=1.0).contains(&falls), "{falls}");
+    // The grid's mean |cmd - v| for a robot that barely moves is near the
+    // grid's mean command speed (0.5 m/s), and never above 2 m/s.
+    let exy = v["error_vel_xy"].as_f64().unwrap();
+    assert!(exy > 0.0 && exy < 2.0, "{exy}");
+    // The same protocol and seed give the same numbers.
+    let (ok, _, err) = randpol(&[
+        "eval",
+        runs[0]
+            .1
+            .join("checkpoints/model_000003.safetensors")
+            .to_str()
+            .unwrap(),
+        "--episodes",
+        "25",
+        "--out",
+        root.join("again.json").to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    let w: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(root.join("again.json")).unwrap()).unwrap();
+    assert_eq!(v["mean_reward"], w["mean_reward"]);
+
+    // Report over the three runs.
+    let out = root.join("report");
+    let mut args = vec!["report"];
+    let dirs: Vec<String> = runs
+        .iter()
+        .map(|r| r.1.to_str().unwrap().to_string())
+        .collect();
+    args.extend(dirs.iter().map(String::as_str));
+    args.extend(["--out", out.to_str().unwrap()]);
+    let (ok, stdout, err) = randpol(&args);
+    assert!(ok, "{err}");
+    assert!(
+        stdout.contains("RANDPOL") && stdout.contains("PPO"),
+        "{stdout}"
+    );
+    for png in [
+        "reward.png",
+        "track_lin_vel.png",
+        "track_ang_vel.png",
+        "curriculum.png",
+    ] {
+        png_ok(&out.join(png));
+    }
+    // Table I's mean reward is the mean over seeds of each run's last
+    // Train/mean_reward (when a run has one: 3 tiny iterations may end no
+    // episode, and then the cell is empty on both sides).
+    let csv = std::fs::read_to_string(out.join("table1.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let row: Vec<&str> = csv
+        .lines()
+        .find(|l| l.starts_with("RANDPOL"))
+        .unwrap()
+        .split(',')
+        .collect();
+    let col = header
+        .iter()
+        .position(|h| *h == "mean_reward_mean")
+        .unwrap();
+    let has = |r: &Path| {
+        std::fs::read_to_string(r.join("metrics.csv"))
+            .unwrap()
+            .lines()
+            .next()
+            .unwrap()
+            .contains("Train/mean_reward")
+    };
+    if has(&runs[0].1) && has(&runs[1].1) {
+        let want = (last_value(&runs[0].1, "Train/mean_reward")
+            + last_value(&runs[1].1, "Train/mean_reward"))
+            / 2.0;
+        let got: f64 = row[col].parse().unwrap();
+        assert!((got - want).abs() < 1e-9, "table {got} vs metrics {want}");
+    }
+    let t2 = std::fs::read_to_string(out.join("table2.md")).unwrap();
+    assert!(
+        t2.contains("5,225") && t2.contains("459,525") && t2.contains("377,241"),
+        "{t2}"
+    );
+}
+
+#[test]
+fn sweep_skips_finished_seeds_and_resumes_an_interrupted_one() {
+    let root = common::temp_dir("sweep");
+    let parent = root.join("sw");
+    // Seed 2 was cut short after 1 of 3 iterations.
+    let (ok, _, err) = randpol(&[
+        "train",
+        "--preset",
+        "pendulum-randpol",
+        "--seed",
+        "2",
+        "--out",
+        parent.join("pendulum-randpol-s2").to_str().unwrap(),
+        "--set",
+        "runner.max_iterations=3",
+        "--set",
+        "runner.save_interval=1",
+        "--stop-after",
+        "1",
+    ]);
+    assert!(ok, "{err}");
+    let sweep = |extra: &[&str]| {
+        let mut a = vec![
+            "sweep",
+            "--preset",
+            "pendulum-randpol",
+            "--seeds",
+            "2",
+            "--out",
+            parent.to_str().unwrap(),
+            "--set",
+            "runner.max_iterations=3",
+            "--set",
+            "runner.save_interval=1",
+            "--eval-episodes",
+            "10",
+        ];
+        a.extend(extra);
+        randpol(&a)
+    };
+    let (ok, stdout, err) = sweep(&[]);
+    assert!(ok, "{err}");
+    assert!(stdout.contains("seed 1 ->"), "{stdout}");
+    assert!(stdout.contains("seed 2 stopped at iteration 1"), "{stdout}");
+    for s in [1, 2] {
+        let d = parent.join(format!("pendulum-randpol-s{s}"));
+        assert!(d.join("checkpoints/model_000003.safetensors").is_file());
+        assert!(d.join("eval.json").is_file());
+        let rows = std::fs::read_to_string(d.join("metrics.csv"))
+            .unwrap()
+            .lines()
+            .count();
+        assert_eq!(rows, 4, "seed {s}: header + 3 iterations");
+    }
+    assert!(parent.join("report/table1.md").is_file());
+    png_ok(&parent.join("report/reward.png"));
+    let (ok, stdout, err) = sweep(&[]);
+    assert!(ok, "{err}");
+    assert_eq!(stdout.matches("already finished").count(), 2, "{stdout}");
+}
