@@ -45,8 +45,8 @@ fn last_value(run: &Path, column: &str) -> f64 {
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
     let k = header.iter().position(|c| *c == column).unwrap();
     lines
-        .filter_map(|l| l.split(',').nth(k).and_then(|v| v.parse::<f64>().ok()))
-        .last()
+        .rev()
+        .find_map(|l| l.split(',').nth(k).and_then(|v| v.parse::<f64>().ok()))
         .unwrap()
 }
 
