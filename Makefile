@@ -3,7 +3,9 @@
 #   make test  - every test, in release mode
 
 CARGO ?= cargo
-RUN_DIR ?= runs/main-$(shell date +%Y%m%d-%H%M%S)
+# Expanded once, so the three steps of `make run` share one folder.
+STAMP := $(shell date +%Y%m%d-%H%M%S)
+RUN_DIR ?= runs/main-$(STAMP)
 
 .PHONY: setup build run test bench lint
 
@@ -16,8 +18,12 @@ setup:
 build: setup
 	$(CARGO) build --release --locked
 
+# The main job: the default RANDPOL preset on the Go2 task, then its
+# evaluation on the fixed command grid and the report (tables and figures).
 run: build
-	./target/release/randpol train --preset pendulum-randpol --out $(RUN_DIR)
+	./target/release/randpol train --preset go2-randpol --out $(RUN_DIR)
+	./target/release/randpol eval $(RUN_DIR)
+	./target/release/randpol report $(RUN_DIR) --out $(RUN_DIR)/report
 
 test: setup
 	$(CARGO) test --release --locked --workspace

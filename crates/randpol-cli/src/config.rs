@@ -40,6 +40,11 @@ pub const PRESETS: &[(&str, &str)] = &[
         "go2-randpol-paper",
         include_str!("../../../configs/go2-randpol-paper.toml"),
     ),
+    ("go2-ppo", include_str!("../../../configs/go2-ppo.toml")),
+    (
+        "go2-randpol",
+        include_str!("../../../configs/go2-randpol.toml"),
+    ),
     (
         "go2-ppo-flat",
         include_str!("../../../configs/go2-ppo-flat.toml"),
