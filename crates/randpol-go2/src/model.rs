@@ -298,11 +298,47 @@ impl Go2Model {
     /// reference mesh/heightfield files by path.
     pub fn from_xml_str(xml: &str) -> Result<Self, String> {
         check_mujoco_version()?;
+        install_warning_handler();
         let model = MjModel::from_xml_string(xml)
             .map_err(|e| format!("Go2 model: MuJoCo could not compile the MJCF: {e}"))?;
         let ids = Go2Ids::resolve(&model)?;
         Ok(Self { model, ids })
     }
+}
+
+/// MuJoCo warnings seen so far (all threads).
+static MUJOCO_WARNINGS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+
+/// MuJoCo's default warning handler prints to stdout and appends to
+/// MUJOCO_LOG.TXT in the working directory, once per warning: at thousands
+/// of envs a diverging batch would flood both. The env already resets such
+/// envs and counts them (`Episode_Termination/numerical`), so this handler
+/// only reports the first few warnings and then every 1000th on stderr.
+unsafe extern "C" fn on_mujoco_warning(msg: *const std::os::raw::c_char) {
+    let n = MUJOCO_WARNINGS.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+    if n <= 5 || n.is_multiple_of(1000) {
+        // SAFETY: MuJoCo passes a NUL-terminated message.
+        let text = unsafe { std::ffi::CStr::from_ptr(msg) }.to_string_lossy();
+        eprintln!(
+            "MuJoCo warning #{n}: {text} (the env resets the affected env and counts it as Episode_Termination/numerical)"
+        );
+    }
+}
+
+/// How many MuJoCo warnings this process has seen.
+pub fn mujoco_warning_count() -> u64 {
+    MUJOCO_WARNINGS.load(std::sync::atomic::Ordering::Relaxed)
+}
+
+fn install_warning_handler() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        // SAFETY: written once, before any model of ours steps; MuJoCo reads
+        // the pointer when it warns.
+        unsafe {
+            crate::mujoco_rs::mujoco_c::mju_user_warning = Some(on_mujoco_warning);
+        }
+    });
 }
 
 /// Looks up every name of `list` with `lookup`, keeping the order.

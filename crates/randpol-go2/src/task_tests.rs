@@ -468,8 +468,11 @@ fn nan_in_one_env_resets_that_env_only() {
         hit.step(&a);
     }
     hit.data_mut(2).qvel_mut()[7] = f64::NAN;
+    let warnings = crate::model::mujoco_warning_count();
     clean.step(&a);
     hit.step(&a);
+    // MuJoCo's warning reached our handler (not its stdout/log-file default).
+    assert!(crate::model::mujoco_warning_count() > warnings);
     let (bc, bh) = (clean.buffers(), hit.buffers());
     assert_eq!(bh.terminated, [0, 0, 1, 0]);
     assert_eq!(bh.rewards[2], 0.0);
