@@ -252,3 +252,60 @@ fn sweep_skips_finished_seeds_and_resumes_an_interrupted_one() {
     assert!(ok, "{err}");
     assert_eq!(stdout.matches("already finished").count(), 2, "{stdout}");
 }
+
+/// Parameters of a checkpoint, bit for bit (the safetensors payload after
+/// the header, which also carries the wall-clock-free run state).
+fn tensors(path: &Path) -> Vec<u8> {
+    let bytes = std::fs::read(path).unwrap();
+    let n = u64::from_le_bytes(bytes[..8].try_into().unwrap()) as usize;
+    bytes[8 + n..].to_vec()
+}
+
+#[test]
+fn a_corrupt_newest_checkpoint_falls_back_and_the_run_ends_bit_identical() {
+    let root = common::temp_dir("fallback");
+    let train = |out: &Path, extra: &[&str]| {
+        let mut a = vec![
+            "train",
+            "--preset",
+            "pendulum-ppo",
+            "--out",
+            out.to_str().unwrap(),
+            "--set",
+            "runner.max_iterations=6",
+            "--set",
+            "runner.save_interval=2",
+        ];
+        a.extend(extra);
+        randpol(&a)
+    };
+    let straight = root.join("straight");
+    let (ok, _, err) = train(&straight, &[]);
+    assert!(ok, "{err}");
+
+    // Killed after iteration 5: checkpoints 2 and 4 exist; then the newest
+    // one is cut in half (a crash of the disk, not of our atomic write).
+    let cut = root.join("cut");
+    let (ok, _, err) = train(&cut, &["--stop-after", "5"]);
+    assert!(ok, "{err}");
+    let newest = cut.join("checkpoints/model_000004.safetensors");
+    let bytes = std::fs::read(&newest).unwrap();
+    std::fs::write(&newest, &bytes[..bytes.len() / 2]).unwrap();
+    let (ok, stdout, err) = randpol(&["train", "--resume", cut.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    assert!(
+        err.contains("model_000004.safetensors") && err.contains("previous checkpoint"),
+        "{err}"
+    );
+    assert!(stdout.contains("from iteration 2"), "{stdout}");
+    let last = "checkpoints/model_000006.safetensors";
+    assert!(
+        tensors(&straight.join(last)) == tensors(&cut.join(last)),
+        "the resumed run's final parameters differ from the uninterrupted run's"
+    );
+    let rows = std::fs::read_to_string(cut.join("metrics.csv"))
+        .unwrap()
+        .lines()
+        .count();
+    assert_eq!(rows, 7, "header + 6 iterations");
+}
