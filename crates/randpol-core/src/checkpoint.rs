@@ -8,6 +8,7 @@
 //! old file or the new one, never half of one.
 
 use crate::runner::{EpisodeStats, OnPolicyRunner};
+use crate::normalizer::EmpiricalNormalizer;
 use rand_chacha::ChaCha8Rng;
 use safetensors::tensor::{Dtype, SafeTensors, TensorView};
 use serde::{Deserialize, Serialize};
@@ -209,15 +210,59 @@ pub fn read_config(path: &Path) -> Result<String, CheckpointError> {
 /// bounds, the state JSON).
 pub fn verify(path: &Path) -> Result<(), CheckpointError> {
     let bytes = std::fs::read(path).map_err(|e| err(path, format!("cannot read: {e}")))?;
-    let (m, _) = parse(path, &bytes)?;
-    SafeTensors::deserialize(&bytes)
+    open(path, &bytes).map(|_| ())
+}
+
+/// The tensors and the run state of a checkpoint file's bytes, each checked
+/// to read back whole.
+fn open<'a>(path: &Path, bytes: &'a [u8]) -> Result<(SafeTensors<'a>, RunState), CheckpointError> {
+    let (m, _) = parse(path, bytes)?;
+    let st = SafeTensors::deserialize(bytes)
         .map_err(|e| err(path, format!("tensor data is truncated or corrupt ({e:?})")))?;
-    let s = m
-        .get("state")
-        .ok_or_else(|| err(path, "has no state entry"))?;
-    serde_json::from_str::<RunState>(s)
-        .map_err(|e| err(path, format!("run state is unreadable: {e}")))?;
-    Ok(())
+    let state: RunState = serde_json::from_str(
+        m.get("state")
+            .ok_or_else(|| err(path, "has no state entry"))?,
+    )
+    .map_err(|e| err(path, format!("run state is unreadable: {e}")))?;
+    Ok((st, state))
+}
+
+/// Every tensor of `layout`, stored as `<kind>/<name>`, into one flat buffer.
+fn read_layout(
+    path: &Path,
+    st: &SafeTensors,
+    kind: &str,
+    layout: &crate::params::ParamLayout,
+) -> Result<Vec<f32>, CheckpointError> {
+    let mut out = vec![0.0f32; layout.total];
+    for e in &layout.entries {
+        read_f32(
+            path,
+            st,
+            &format!("{kind}/{}", e.name),
+            &e.shape,
+            &mut out[e.range()],
+        )?;
+    }
+    Ok(out)
+}
+
+/// The normalizer stored under `prefix` (mean, var, and its count from the
+/// run state), in the shape of `template`.
+fn read_normalizer(
+    path: &Path,
+    st: &SafeTensors,
+    prefix: &str,
+    template: &EmpiricalNormalizer,
+    count: Option<u64>,
+) -> Result<EmpiricalNormalizer, CheckpointError> {
+    let mut n = template.clone();
+    let d = n.dim();
+    read_f64(path, st, &format!("{prefix}.mean"), d, &mut n.mean)?;
+    read_f64(path, st, &format!("{prefix}.var"), d, &mut n.var)?;
+    n.count = count.ok_or_else(|| err(path, format!("has no {prefix} count")))?;
+    n.invalidate();
+    Ok(n)
 }
 
 fn read_f32(
@@ -279,54 +324,13 @@ fn read_f64(
 /// before anything is applied, so a refused file leaves the runner as it was.
 pub fn load(path: &Path, runner: &mut OnPolicyRunner) -> Result<(), CheckpointError> {
     let bytes = std::fs::read(path).map_err(|e| err(path, format!("cannot read: {e}")))?;
-    let (m, _) = parse(path, &bytes)?;
-    let st = SafeTensors::deserialize(&bytes)
-        .map_err(|e| err(path, format!("tensor data is truncated or corrupt ({e:?})")))?;
-    let state: RunState = serde_json::from_str(
-        m.get("state")
-            .ok_or_else(|| err(path, "has no state entry"))?,
-    )
-    .map_err(|e| err(path, format!("run state is unreadable: {e}")))?;
+    let (st, state) = open(path, &bytes)?;
 
     let layout = runner.model.layout().clone();
-    let frozen_layout = runner.model.frozen_layout().clone();
-    let mut params = vec![0.0f32; layout.total];
-    let mut adam_m = vec![0.0f32; layout.total];
-    let mut adam_v = vec![0.0f32; layout.total];
-    for e in &layout.entries {
-        let r = e.range();
-        read_f32(
-            path,
-            &st,
-            &format!("param/{}", e.name),
-            &e.shape,
-            &mut params[r.clone()],
-        )?;
-        read_f32(
-            path,
-            &st,
-            &format!("adam_m/{}", e.name),
-            &e.shape,
-            &mut adam_m[r.clone()],
-        )?;
-        read_f32(
-            path,
-            &st,
-            &format!("adam_v/{}", e.name),
-            &e.shape,
-            &mut adam_v[r],
-        )?;
-    }
-    let mut frozen = vec![0.0f32; frozen_layout.total];
-    for e in &frozen_layout.entries {
-        read_f32(
-            path,
-            &st,
-            &format!("frozen/{}", e.name),
-            &e.shape,
-            &mut frozen[e.range()],
-        )?;
-    }
+    let params = read_layout(path, &st, "param", &layout)?;
+    let adam_m = read_layout(path, &st, "adam_m", &layout)?;
+    let adam_v = read_layout(path, &st, "adam_v", &layout)?;
+    let frozen = read_layout(path, &st, "frozen", runner.model.frozen_layout())?;
     let mut norms = Vec::new();
     for (prefix, norm, count) in [
         (
@@ -340,17 +344,11 @@ pub fn load(path: &Path, runner: &mut OnPolicyRunner) -> Result<(), CheckpointEr
             state.critic_normalizer_count,
         ),
     ] {
-        if let Some(n) = norm {
-            let mut n = n.clone();
-            let d = n.dim();
-            read_f64(path, &st, &format!("{prefix}.mean"), d, &mut n.mean)?;
-            read_f64(path, &st, &format!("{prefix}.var"), d, &mut n.var)?;
-            n.count = count.ok_or_else(|| err(path, format!("has no {prefix} count")))?;
-            n.invalidate();
-            norms.push(Some(n));
-        } else {
-            norms.push(None);
-        }
+        norms.push(
+            norm.as_ref()
+                .map(|n| read_normalizer(path, &st, prefix, n, count))
+                .transpose()?,
+        );
     }
     let num_envs = runner.env.spec().num_envs;
     if state.episodes.current_return.len() != num_envs {
@@ -398,7 +396,7 @@ pub fn load(path: &Path, runner: &mut OnPolicyRunner) -> Result<(), CheckpointEr
 /// What evaluation and export need, without optimizer state or an env.
 pub struct InferencePolicy {
     model: Box<dyn crate::algo::ActorCritic>,
-    obs_normalizer: Option<crate::normalizer::EmpiricalNormalizer>,
+    obs_normalizer: Option<EmpiricalNormalizer>,
     /// The training iteration the checkpoint was written at.
     pub iteration: usize,
     /// Env steps trained on.
@@ -440,7 +438,7 @@ impl InferencePolicy {
 
     /// Whether observations pass through a normalizer, and its statistics
     /// (mean, variance, eps) for export.
-    pub fn normalizer(&self) -> Option<&crate::normalizer::EmpiricalNormalizer> {
+    pub fn normalizer(&self) -> Option<&EmpiricalNormalizer> {
         self.obs_normalizer.as_ref()
     }
 
@@ -462,14 +460,7 @@ pub fn load_policy(
     batch: usize,
 ) -> Result<InferencePolicy, CheckpointError> {
     let bytes = std::fs::read(path).map_err(|e| err(path, format!("cannot read: {e}")))?;
-    let (m, _) = parse(path, &bytes)?;
-    let st = SafeTensors::deserialize(&bytes)
-        .map_err(|e| err(path, format!("tensor data is truncated or corrupt ({e:?})")))?;
-    let state: RunState = serde_json::from_str(
-        m.get("state")
-            .ok_or_else(|| err(path, "has no state entry"))?,
-    )
-    .map_err(|e| err(path, format!("run state is unreadable: {e}")))?;
+    let (st, state) = open(path, &bytes)?;
     let shape = crate::algo::model::ModelShape {
         obs_dim,
         critic_in_dim,
@@ -479,40 +470,20 @@ pub fn load_policy(
         minibatch: 1,
     };
     let mut model = crate::algo::build_model(algo.kind, model_cfg, shape, 0);
-    let layout = model.layout().clone();
-    let frozen_layout = model.frozen_layout().clone();
-    let mut params = vec![0.0f32; layout.total];
-    for e in &layout.entries {
-        read_f32(
-            path,
-            &st,
-            &format!("param/{}", e.name),
-            &e.shape,
-            &mut params[e.range()],
-        )?;
-    }
-    let mut frozen = vec![0.0f32; frozen_layout.total];
-    for e in &frozen_layout.entries {
-        read_f32(
-            path,
-            &st,
-            &format!("frozen/{}", e.name),
-            &e.shape,
-            &mut frozen[e.range()],
-        )?;
-    }
-    let obs_normalizer = if algo.obs_normalization {
-        let mut n = crate::normalizer::EmpiricalNormalizer::new(obs_dim);
-        read_f64(path, &st, "obs_normalizer.mean", obs_dim, &mut n.mean)?;
-        read_f64(path, &st, "obs_normalizer.var", obs_dim, &mut n.var)?;
-        n.count = state
-            .obs_normalizer_count
-            .ok_or_else(|| err(path, "has no obs_normalizer count"))?;
-        n.invalidate();
-        Some(n)
-    } else {
-        None
-    };
+    let params = read_layout(path, &st, "param", model.layout())?;
+    let frozen = read_layout(path, &st, "frozen", model.frozen_layout())?;
+    let obs_normalizer = algo
+        .obs_normalization
+        .then(|| {
+            read_normalizer(
+                path,
+                &st,
+                "obs_normalizer",
+                &EmpiricalNormalizer::new(obs_dim),
+                state.obs_normalizer_count,
+            )
+        })
+        .transpose()?;
     model.params_and_grads().0.copy_from_slice(&params);
     model.frozen_mut().copy_from_slice(&frozen);
     Ok(InferencePolicy {
