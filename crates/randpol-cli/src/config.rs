@@ -191,14 +191,20 @@ impl TrainConfig {
         toml::to_string_pretty(self).expect("a config always serializes")
     }
 
+    /// The critic's input width: the policy or the privileged observation.
+    pub fn critic_in_dim(&self) -> usize {
+        let spec = self.task.spec();
+        match self.model.critic_obs {
+            CriticObs::Policy => spec.obs_dim,
+            CriticObs::Privileged => spec.critic_obs_dim,
+        }
+    }
+
     /// The network's input and output widths and its parameter counts, as
     /// the runner would build it, without building the task or any buffers.
     pub fn model_size(&self) -> ModelSize {
         let spec = self.task.spec();
-        let critic_in_dim = match self.model.critic_obs {
-            CriticObs::Policy => spec.obs_dim,
-            CriticObs::Privileged => spec.critic_obs_dim,
-        };
+        let critic_in_dim = self.critic_in_dim();
         let (trainable, total) = randpol_core::algo::model::parameter_counts(
             self.algorithm.kind,
             &self.model,

@@ -25,7 +25,6 @@
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use randpol_core::checkpoint::{self, InferencePolicy};
-use randpol_core::config::CriticObs;
 use randpol_core::env::VecEnv;
 use randpol_go2::Go2VecEnv;
 use serde::Serialize;
@@ -33,7 +32,7 @@ use std::path::{Path, PathBuf};
 
 use crate::config::TrainConfig;
 use crate::tasks::TaskConfig;
-use crate::train::list_checkpoints;
+use crate::train::newest_readable_checkpoint;
 
 /// Forward velocities of the evaluation grid (m/s).
 pub const EVAL_VX: [f64; 5] = [0.0, 0.25, 0.5, 0.75, 1.0];
@@ -79,6 +78,14 @@ pub struct EvalResult {
     pub episodes: usize,
     pub seed: u64,
     pub randomization: bool,
+    #[serde(flatten)]
+    pub metrics: EvalMetrics,
+}
+
+/// What a task's protocol measured (the metrics a task cannot report, such
+/// as the pendulum's tracking terms, stay `None`).
+#[derive(Debug, Clone, Serialize, Default)]
+pub struct EvalMetrics {
     pub mean_reward: f64,
     pub track_lin_vel_xy: Option<f64>,
     pub track_ang_vel_z: Option<f64>,
@@ -92,13 +99,14 @@ pub struct EvalResult {
 /// The checkpoint to evaluate and the run directory it belongs to, if any.
 fn resolve(target: &Path) -> Result<(PathBuf, Option<PathBuf>)> {
     if target.is_dir() {
-        for (_, path) in list_checkpoints(target) {
-            match checkpoint::verify(&path) {
-                Ok(()) => return Ok((path, Some(target.to_path_buf()))),
-                Err(e) => eprintln!("warning: {e}; trying the previous checkpoint"),
-            }
+        let (newest, refused) = newest_readable_checkpoint(target);
+        for e in refused {
+            eprintln!("warning: {e}; trying the previous checkpoint");
         }
-        bail!("{} holds no readable checkpoint", target.display());
+        return match newest {
+            Some((_, path)) => Ok((path, Some(target.to_path_buf()))),
+            None => bail!("{} holds no readable checkpoint", target.display()),
+        };
     }
     if !target.is_file() {
         bail!(
@@ -136,27 +144,28 @@ pub fn run(args: EvalArgs) -> Result<EvalResult> {
     let (ckpt, run_dir) = resolve(&args.target)?;
     let cfg = checkpoint_config(&ckpt)?;
     let spec = cfg.task.spec();
-    let critic_in = match cfg.model.critic_obs {
-        CriticObs::Policy => spec.obs_dim,
-        CriticObs::Privileged => spec.critic_obs_dim,
-    };
-    let n = args.episodes;
     let mut policy = checkpoint::load_policy(
         &ckpt,
         &cfg.algorithm,
         &cfg.model,
         spec.obs_dim,
-        critic_in,
+        cfg.critic_in_dim(),
         spec.action_dim,
-        n,
+        args.episodes,
     )?;
-    let mut result = match &cfg.task {
+    let metrics = match &cfg.task {
         TaskConfig::Go2(task) => eval_go2(task, &mut policy, &args)?,
         other => eval_generic(other, &mut policy, &args)?,
     };
-    result.checkpoint = ckpt.display().to_string();
-    result.iteration = policy.iteration;
-    result.total_steps = policy.total_steps;
+    let result = EvalResult {
+        checkpoint: ckpt.display().to_string(),
+        iteration: policy.iteration,
+        total_steps: policy.total_steps,
+        episodes: args.episodes,
+        seed: args.seed,
+        randomization: !args.no_randomization,
+        metrics,
+    };
 
     print_table(&result);
     let out = args.out.clone().unwrap_or_else(|| {
@@ -175,7 +184,7 @@ fn eval_go2(
     task: &randpol_go2::Go2TaskConfig,
     policy: &mut InferencePolicy,
     args: &EvalArgs,
-) -> Result<EvalResult> {
+) -> Result<EvalMetrics> {
     let n = args.episodes;
     let mut t = task.clone();
     t.num_envs = n;
@@ -250,13 +259,7 @@ fn eval_go2(
             (!idx.is_empty()).then(|| summarize(&idx, cmd))
         })
         .collect();
-    Ok(EvalResult {
-        checkpoint: String::new(),
-        iteration: 0,
-        total_steps: 0,
-        episodes: n,
-        seed: args.seed,
-        randomization: !args.no_randomization,
+    Ok(EvalMetrics {
         mean_reward: total.mean_reward,
         track_lin_vel_xy: Some(total.track_lin_vel_xy),
         track_ang_vel_z: Some(total.track_ang_vel_z),
@@ -272,7 +275,7 @@ fn eval_generic(
     task: &TaskConfig,
     policy: &mut InferencePolicy,
     args: &EvalArgs,
-) -> Result<EvalResult> {
+) -> Result<EvalMetrics> {
     let n = args.episodes;
     let task = match task {
         TaskConfig::Pendulum(c) => TaskConfig::Pendulum(randpol_pendulum::PendulumConfig {
@@ -300,33 +303,23 @@ fn eval_generic(
             }
         }
     }
-    Ok(EvalResult {
-        checkpoint: String::new(),
-        iteration: 0,
-        total_steps: 0,
-        episodes: n,
-        seed: args.seed,
-        randomization: !args.no_randomization,
+    Ok(EvalMetrics {
         mean_reward: mean(returns.iter().copied()),
-        track_lin_vel_xy: None,
-        track_ang_vel_z: None,
-        error_vel_xy: None,
-        error_vel_yaw: None,
-        fall_fraction: None,
         mean_episode_length: mean(lengths.iter().map(|&l| l as f64)),
-        per_command: Vec::new(),
+        ..Default::default()
     })
 }
 
-fn print_table(r: &EvalResult) {
+fn print_table(result: &EvalResult) {
+    let r = &result.metrics;
     let f = |v: Option<f64>| v.map_or_else(|| "-".to_string(), |x| format!("{x:.3}"));
     println!(
         "evaluation of {} (iteration {}, {} episodes, seed {}, randomization {})",
-        r.checkpoint,
-        r.iteration,
-        r.episodes,
-        r.seed,
-        if r.randomization { "on" } else { "off" }
+        result.checkpoint,
+        result.iteration,
+        result.episodes,
+        result.seed,
+        if result.randomization { "on" } else { "off" }
     );
     println!();
     println!(

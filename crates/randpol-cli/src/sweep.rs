@@ -6,10 +6,10 @@
 
 use anyhow::{Context, Result};
 use clap::Args;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use crate::config::TrainConfig;
-use crate::train::{Outcome, TrainArgs, list_checkpoints};
+use crate::train::{Outcome, TrainArgs, list_checkpoints, newest_readable_checkpoint, run_name};
 
 #[derive(Args, Debug, Clone)]
 pub struct SweepArgs {
@@ -40,26 +40,10 @@ pub struct SweepArgs {
     pub log_interval: usize,
 }
 
-/// The iteration of the newest checkpoint that reads back whole.
-fn finished_iteration(dir: &Path) -> Option<usize> {
-    list_checkpoints(dir)
-        .into_iter()
-        .find(|(_, p)| randpol_core::checkpoint::verify(p).is_ok())
-        .map(|(it, _)| it)
-}
-
 /// Returns the process exit code: 0, or the interrupt code when a signal
 /// stopped a seed (its checkpoint is saved; rerun the same command).
 pub fn run(args: SweepArgs) -> Result<i32> {
-    let name = args
-        .preset
-        .clone()
-        .or_else(|| {
-            args.config
-                .as_ref()
-                .and_then(|p| p.file_stem())
-                .map(|s| s.to_string_lossy().into_owned())
-        })
+    let name = run_name(args.preset.as_deref(), args.config.as_deref())
         .context("sweep needs --preset or --config")?;
     // Fails on a bad key before the first seed starts.
     let cfg = TrainConfig::load(
@@ -78,7 +62,7 @@ pub fn run(args: SweepArgs) -> Result<i32> {
     for seed in args.first_seed..args.first_seed + args.seeds {
         let dir = parent.join(format!("{name}-s{seed}"));
         let mut outcome = Outcome::Completed;
-        match finished_iteration(&dir) {
+        match newest_readable_checkpoint(&dir).0.map(|(it, _)| it) {
             Some(it) if it >= max_it => {
                 println!(
                     "sweep: seed {seed} already finished ({}), skipping",

@@ -49,6 +49,30 @@ fn checkpoint_path(dir: &Path, iteration: usize) -> PathBuf {
         .join(format!("model_{iteration:06}.safetensors"))
 }
 
+/// The newest checkpoint of a run that reads back whole, and why each newer
+/// one was refused (for the caller to report or not).
+pub fn newest_readable_checkpoint(
+    run_dir: &Path,
+) -> (Option<(usize, PathBuf)>, Vec<checkpoint::CheckpointError>) {
+    let mut refused = Vec::new();
+    for (it, path) in list_checkpoints(run_dir) {
+        match checkpoint::verify(&path) {
+            Ok(()) => return (Some((it, path)), refused),
+            Err(e) => refused.push(e),
+        }
+    }
+    (None, refused)
+}
+
+/// A run's name: the preset's, or the config file's stem.
+pub fn run_name(preset: Option<&str>, config: Option<&Path>) -> Option<String> {
+    preset.map(str::to_string).or_else(|| {
+        config
+            .and_then(Path::file_stem)
+            .map(|s| s.to_string_lossy().into_owned())
+    })
+}
+
 /// Checkpoints of a run, newest first.
 pub fn list_checkpoints(run_dir: &Path) -> Vec<(usize, PathBuf)> {
     let mut v: Vec<(usize, PathBuf)> = std::fs::read_dir(run_dir.join("checkpoints"))
@@ -119,15 +143,7 @@ pub fn run(args: TrainArgs) -> Result<Outcome> {
             }
             let cfg =
                 TrainConfig::load(args.preset.as_deref(), args.config.as_deref(), &overrides)?;
-            let name = args
-                .preset
-                .clone()
-                .or_else(|| {
-                    args.config
-                        .as_ref()
-                        .and_then(|p| p.file_stem())
-                        .map(|s| s.to_string_lossy().into_owned())
-                })
+            let name = run_name(args.preset.as_deref(), args.config.as_deref())
                 .unwrap_or_else(|| "run".into());
             let dir = args
                 .out

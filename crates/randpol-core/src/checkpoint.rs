@@ -7,8 +7,8 @@
 //! flushed to disk, then renamed over the target. A crash leaves either the
 //! old file or the new one, never half of one.
 
-use crate::runner::{EpisodeStats, OnPolicyRunner};
 use crate::normalizer::EmpiricalNormalizer;
+use crate::runner::{EpisodeStats, OnPolicyRunner};
 use rand_chacha::ChaCha8Rng;
 use safetensors::tensor::{Dtype, SafeTensors, TensorView};
 use serde::{Deserialize, Serialize};
