@@ -2,21 +2,9 @@
 
 mod common;
 
-use common::tfevents;
+use common::{randpol, tfevents};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
-
-fn randpol(args: &[&str]) -> (bool, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_randpol"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.success(),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
 
 fn list_dir(dir: &std::path::Path) -> Vec<String> {
     let mut v: Vec<String> = std::fs::read_dir(dir)

@@ -259,3 +259,41 @@ pub fn read_metrics(path: &std::path::Path) -> (Vec<String>, Vec<Vec<Option<f64>
         .collect();
     (header, rows)
 }
+
+/// Runs the `randpol` binary: (success, stdout, stderr).
+pub fn randpol(args: &[&str]) -> (bool, String, String) {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_randpol"))
+        .args(args)
+        .output()
+        .unwrap();
+    outcome(&out)
+}
+
+/// A finished process as (success, stdout, stderr).
+pub fn outcome(out: &std::process::Output) -> (bool, String, String) {
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// Checks a PNG file (signature, more than 10 kB, an IHDR chunk first) and
+/// returns its (width, height).
+pub fn png_size(path: &std::path::Path) -> (u32, u32) {
+    let bytes = std::fs::read(path).unwrap();
+    assert!(
+        bytes.starts_with(b"\x89PNG\r\n\x1a\n"),
+        "{} is not a PNG",
+        path.display()
+    );
+    assert!(
+        bytes.len() > 10_000,
+        "{} is only {} bytes",
+        path.display(),
+        bytes.len()
+    );
+    assert_eq!(&bytes[12..16], b"IHDR");
+    let be = |b: &[u8]| u32::from_be_bytes(b.try_into().unwrap());
+    (be(&bytes[16..20]), be(&bytes[20..24]))
+}

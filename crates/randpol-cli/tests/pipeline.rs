@@ -4,20 +4,9 @@
 
 mod common;
 
-use std::path::Path;
-use std::process::Command;
+use common::randpol;
 
-fn randpol(args: &[&str]) -> (bool, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_randpol"))
-        .args(args)
-        .output()
-        .expect("run randpol");
-    (
-        out.status.success(),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+use std::path::Path;
 
 fn tiny_go2(preset: &str, out: &Path, seed: &str) {
     let (ok, _, err) = randpol(&[
@@ -38,31 +27,12 @@ fn tiny_go2(preset: &str, out: &Path, seed: &str) {
     assert!(ok, "{err}");
 }
 
-/// Last non-empty value of `column` in a run's metrics.csv.
-fn last_value(run: &Path, column: &str) -> f64 {
-    let text = std::fs::read_to_string(run.join("metrics.csv")).unwrap();
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let k = header.iter().position(|c| *c == column).unwrap();
-    lines
-        .rev()
-        .find_map(|l| l.split(',').nth(k).and_then(|v| v.parse::<f64>().ok()))
-        .unwrap()
-}
-
-fn png_ok(path: &Path) {
-    let bytes = std::fs::read(path).unwrap();
-    assert!(
-        bytes.starts_with(b"\x89PNG\r\n\x1a\n"),
-        "{}",
-        path.display()
-    );
-    assert!(
-        bytes.len() > 10_000,
-        "{} is {} bytes",
-        path.display(),
-        bytes.len()
-    );
+/// Last non-empty value of `column` in a run's metrics.csv (`None` when the
+/// run never logged it).
+fn last_value(run: &Path, column: &str) -> Option<f64> {
+    let (header, rows) = common::read_metrics(&run.join("metrics.csv"));
+    let k = header.iter().position(|c| c == column)?;
+    rows.iter().rev().find_map(|r| r[k])
 }
 
 #[test]
@@ -153,7 +123,7 @@ fn train_eval_report_on_the_go2_task() {
         "track_ang_vel.png",
         "curriculum.png",
     ] {
-        png_ok(&out.join(png));
+        common::png_size(&out.join(png));
     }
     // Table I's mean reward is the mean over seeds of each run's last
     // Train/mean_reward (when a run has one: 3 tiny iterations may end no
@@ -170,18 +140,11 @@ fn train_eval_report_on_the_go2_task() {
         .iter()
         .position(|h| *h == "mean_reward_mean")
         .unwrap();
-    let has = |r: &Path| {
-        std::fs::read_to_string(r.join("metrics.csv"))
-            .unwrap()
-            .lines()
-            .next()
-            .unwrap()
-            .contains("Train/mean_reward")
-    };
-    if has(&runs[0].1) && has(&runs[1].1) {
-        let want = (last_value(&runs[0].1, "Train/mean_reward")
-            + last_value(&runs[1].1, "Train/mean_reward"))
-            / 2.0;
+    if let (Some(a), Some(b)) = (
+        last_value(&runs[0].1, "Train/mean_reward"),
+        last_value(&runs[1].1, "Train/mean_reward"),
+    ) {
+        let want = (a + b) / 2.0;
         let got: f64 = row[col].parse().unwrap();
         assert!((got - want).abs() < 1e-9, "table {got} vs metrics {want}");
     }
@@ -247,7 +210,7 @@ fn sweep_skips_finished_seeds_and_resumes_an_interrupted_one() {
         assert_eq!(rows, 4, "seed {s}: header + 3 iterations");
     }
     assert!(parent.join("report/table1.md").is_file());
-    png_ok(&parent.join("report/reward.png"));
+    common::png_size(&parent.join("report/reward.png"));
     let (ok, stdout, err) = sweep(&[]);
     assert!(ok, "{err}");
     assert_eq!(stdout.matches("already finished").count(), 2, "{stdout}");

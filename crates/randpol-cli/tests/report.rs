@@ -339,24 +339,6 @@ fn csv_rows(text: &str) -> Vec<Vec<String>> {
         .collect()
 }
 
-fn png_size(path: &Path) -> (u32, u32) {
-    let bytes = std::fs::read(path).unwrap();
-    assert!(
-        bytes.starts_with(b"\x89PNG\r\n\x1a\n"),
-        "{} is not a PNG",
-        path.display()
-    );
-    assert!(
-        bytes.len() > 10_000,
-        "{} is only {} bytes",
-        path.display(),
-        bytes.len()
-    );
-    assert_eq!(&bytes[12..16], b"IHDR");
-    let be = |b: &[u8]| u32::from_be_bytes(b.try_into().unwrap());
-    (be(&bytes[16..20]), be(&bytes[20..24]))
-}
-
 #[test]
 fn write_produces_tables_csv_and_figures() {
     let root = common::temp_dir("report-write");
@@ -411,10 +393,10 @@ fn write_produces_tables_csv_and_figures() {
     assert!(close(num(&t2[2][2]), 0.075) && close(num(&t2[2][8]), 140.0));
 
     for f in ["reward.png", "track_lin_vel.png", "track_ang_vel.png"] {
-        assert_eq!(png_size(&out.join(f)), report::FIGURE_SIZE, "{f}");
+        assert_eq!(common::png_size(&out.join(f)), report::FIGURE_SIZE, "{f}");
     }
     assert_eq!(
-        png_size(&out.join("curriculum.png")),
+        common::png_size(&out.join("curriculum.png")),
         report::CURRICULUM_FIGURE_SIZE
     );
     assert_eq!(report::FIGURE_SIZE, (1200, 750));
@@ -525,11 +507,7 @@ fn randpol_cmd(args: &[&str], env: &[(&str, &str)]) -> (bool, String, String) {
         .envs(env.iter().copied())
         .output()
         .unwrap();
-    (
-        out.status.success(),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
+    common::outcome(&out)
 }
 
 #[test]
