@@ -196,13 +196,7 @@ fn eval_go2(
     // Longer than an episode: one command per episode.
     c.resampling_time_s = t.episode_length_s + 1.0;
     if args.no_randomization {
-        let r = &mut t.randomization;
-        r.friction = false;
-        r.restitution = false;
-        r.base_mass = false;
-        r.reset_pose = false;
-        r.reset_joint_vel = false;
-        r.push = false;
+        t.randomization.switch_off();
         t.observation_noise = false;
     }
     let mut env = Go2VecEnv::new(&t).map_err(|e| anyhow::anyhow!("Go2 task: {e}"))?;

@@ -251,6 +251,23 @@ impl Default for RandomizationConfig {
 }
 
 impl RandomizationConfig {
+    /// Every randomization switched off (the ranges keep their defaults).
+    pub fn none() -> Self {
+        let mut r = Self::default();
+        r.switch_off();
+        r
+    }
+
+    /// Switches every randomization off, keeping the ranges.
+    pub fn switch_off(&mut self) {
+        self.friction = false;
+        self.restitution = false;
+        self.base_mass = false;
+        self.reset_pose = false;
+        self.reset_joint_vel = false;
+        self.push = false;
+    }
+
     /// Whether any randomized quantity lives in the model (needs buckets).
     pub fn touches_model(&self) -> bool {
         self.friction || self.restitution || self.base_mass

@@ -28,15 +28,7 @@ fn rough(num_envs: usize) -> Go2TaskConfig {
         threads: 2,
         variant: TaskVariant::Rough,
         observation_noise: false,
-        randomization: RandomizationConfig {
-            friction: false,
-            restitution: false,
-            base_mass: false,
-            reset_pose: false,
-            reset_joint_vel: false,
-            push: false,
-            ..Default::default()
-        },
+        randomization: RandomizationConfig::none(),
         terrain: small_terrain(),
         ..Default::default()
     }

@@ -12,25 +12,12 @@ use crate::{DEFAULT_POSE, NUM_JOINTS, NUM_LEGS};
 
 const DT: f64 = 0.02;
 
-/// Randomization off everywhere: a test switches on what it checks.
-fn no_randomization() -> RandomizationConfig {
-    RandomizationConfig {
-        friction: false,
-        restitution: false,
-        base_mass: false,
-        reset_pose: false,
-        reset_joint_vel: false,
-        push: false,
-        ..Default::default()
-    }
-}
-
 fn quiet(num_envs: usize) -> Go2TaskConfig {
     Go2TaskConfig {
         num_envs,
         threads: 1,
         observation_noise: false,
-        randomization: no_randomization(),
+        randomization: RandomizationConfig::none(),
         ..Default::default()
     }
 }
