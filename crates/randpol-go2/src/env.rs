@@ -1205,7 +1205,6 @@ impl Go2VecEnv {
 
     /// The serial pass: logs and curriculum from the envs that finished.
     fn collect(&mut self) {
-        self.update_terrain_levels();
         self.common_step += 1;
         let cc = &self.c.cfg.commands;
         if cc.curriculum
@@ -1216,6 +1215,12 @@ impl Go2VecEnv {
             self.curriculum_pending = true;
         }
         let len_s = self.c.cfg.episode_length_s;
+        let root = self.c.ids.root_qpos_adr;
+        let terrain = self.terrain_curriculum.is_some();
+        let sc = &mut self.curriculum_scratch;
+        sc.env_ids.clear();
+        sc.walked.clear();
+        sc.commanded.clear();
         let mut done = 0u64;
         let mut lin = 0.0;
         let mut ang = 0.0;
@@ -1239,7 +1244,7 @@ impl Go2VecEnv {
                     np += 1.0;
                 }
                 let np = np.max(1.0);
-                slot.last_episode = EpisodeSummary {
+                let ep = EpisodeSummary {
                     length: st.episode_steps as u32,
                     episode_return: st.episode_sums.iter().sum(),
                     reward_terms: st.episode_sums.map(|x| x / len_s),
@@ -1247,13 +1252,28 @@ impl Go2VecEnv {
                     error_vel_yaw: eyaw / np,
                     causes: o.causes,
                 };
-                for t in 0..NUM_TERMS {
-                    self.logs.reward_sums[t] += slot.s.episode_sums[t] / len_s;
+                for (sum, term) in self.logs.reward_sums.iter_mut().zip(ep.reward_terms) {
+                    *sum += term;
                 }
-                lin += slot.s.episode_sums[rewards::TRACK_LIN] / len_s;
-                ang += slot.s.episode_sums[rewards::TRACK_ANG] / len_s;
+                lin += ep.reward_terms[rewards::TRACK_LIN];
+                ang += ep.reward_terms[rewards::TRACK_ANG];
                 for (k, &hit) in o.causes.iter().enumerate() {
                     self.logs.terminations[k] += u64::from(hit);
+                }
+                slot.last_episode = ep;
+                if terrain {
+                    // The terrain curriculum's inputs (Isaac Lab's
+                    // `terrain_levels_vel`): distance from the tile origin,
+                    // and |command| x the nominal episode length. A diverged
+                    // env (numerical reset) has no meaningful position: NaN
+                    // compares false, so its level stays.
+                    let qp = slot.data.qpos();
+                    let (dx, dy) = (qp[root] - slot.origin[0], qp[root + 1] - slot.origin[1]);
+                    let cmd = slot.s.command;
+                    sc.env_ids.push(i);
+                    sc.walked.push((dx * dx + dy * dy).sqrt());
+                    sc.commanded
+                        .push((cmd[0] * cmd[0] + cmd[1] * cmd[1]).sqrt() * len_s);
                 }
             }
         }
@@ -1277,36 +1297,17 @@ impl Go2VecEnv {
                 );
             }
         }
+        self.update_terrain_levels();
     }
 
-    /// The terrain curriculum at the end of each finished episode (Isaac
-    /// Lab's `terrain_levels_vel`): the distance from the tile origin against
-    /// half a tile and against half the commanded distance. Then the new
-    /// origins for the resets of the next pass.
+    /// Applies the terrain curriculum to the episodes the serial pass
+    /// collected (promote past half a tile, demote below half the commanded
+    /// distance), then sets their new origins for the resets that follow.
     fn update_terrain_levels(&mut self) {
         let Some(tc) = self.terrain_curriculum.as_mut() else {
             return;
         };
-        let sc = &mut self.curriculum_scratch;
-        sc.env_ids.clear();
-        sc.walked.clear();
-        sc.commanded.clear();
-        let a = self.c.ids.root_qpos_adr;
-        let len_s = self.c.cfg.episode_length_s;
-        for (i, slot) in self.envs.iter().enumerate() {
-            if !slot.out.done {
-                continue;
-            }
-            let qp = slot.data.qpos();
-            let (dx, dy) = (qp[a] - slot.origin[0], qp[a + 1] - slot.origin[1]);
-            let cmd = slot.s.command;
-            sc.env_ids.push(i);
-            // A diverged env (numerical reset) has no meaningful position:
-            // NaN compares false, so its level stays.
-            sc.walked.push((dx * dx + dy * dy).sqrt());
-            sc.commanded
-                .push((cmd[0] * cmd[0] + cmd[1] * cmd[1]).sqrt() * len_s);
-        }
+        let sc = &self.curriculum_scratch;
         tc.update(&sc.env_ids, &sc.walked, &sc.commanded);
         for &i in &sc.env_ids {
             self.envs[i].origin = tc.env_origin(i);
