@@ -8,20 +8,15 @@ use anyhow::{Context, Result};
 use clap::Args;
 use std::path::PathBuf;
 
-use crate::config::TrainConfig;
-use crate::train::{Outcome, TrainArgs, list_checkpoints, newest_readable_checkpoint, run_name};
+use crate::train::{
+    ConfigSource, Outcome, TrainArgs, list_checkpoints, newest_readable_checkpoint,
+};
 
 #[derive(Args, Debug, Clone)]
 pub struct SweepArgs {
-    /// A preset from configs/.
-    #[arg(long)]
-    pub preset: Option<String>,
-    /// A TOML config file (instead of --preset).
-    #[arg(long)]
-    pub config: Option<PathBuf>,
-    /// Override one config key for every seed (repeatable).
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    pub overrides: Vec<String>,
+    /// The config of every seed (`--set` applies to each).
+    #[command(flatten)]
+    pub source: ConfigSource,
     /// How many seeds: 1, 2, ... N (or --first-seed onwards).
     #[arg(long, default_value_t = 5)]
     pub seeds: u64,
@@ -43,14 +38,12 @@ pub struct SweepArgs {
 /// Returns the process exit code: 0, or the interrupt code when a signal
 /// stopped a seed (its checkpoint is saved; rerun the same command).
 pub fn run(args: SweepArgs) -> Result<i32> {
-    let name = run_name(args.preset.as_deref(), args.config.as_deref())
+    let name = args
+        .source
+        .name()
         .context("sweep needs --preset or --config")?;
     // Fails on a bad key before the first seed starts.
-    let cfg = TrainConfig::load(
-        args.preset.as_deref(),
-        args.config.as_deref(),
-        &args.overrides,
-    )?;
+    let cfg = args.source.load(&[])?;
     let parent = args
         .out
         .clone()
@@ -75,9 +68,7 @@ pub fn run(args: SweepArgs) -> Result<i32> {
                     dir.display()
                 );
                 outcome = crate::train::run(TrainArgs {
-                    preset: None,
-                    config: None,
-                    overrides: Vec::new(),
+                    source: ConfigSource::default(),
                     seed: None,
                     out: None,
                     resume: Some(dir.clone()),
@@ -94,9 +85,7 @@ pub fn run(args: SweepArgs) -> Result<i32> {
                         .with_context(|| format!("cannot clear {}", dir.display()))?;
                 }
                 outcome = crate::train::run(TrainArgs {
-                    preset: args.preset.clone(),
-                    config: args.config.clone(),
-                    overrides: args.overrides.clone(),
+                    source: args.source.clone(),
                     seed: Some(seed),
                     out: Some(dir.clone()),
                     resume: None,

@@ -17,8 +17,9 @@ use crate::interrupt;
 use crate::metrics::MetricsCsv;
 use crate::tensorboard::{self, EventWriter};
 
-#[derive(Args, Debug, Clone)]
-pub struct TrainArgs {
+/// Where a run's config comes from: `train` and `sweep` share these flags.
+#[derive(Args, Debug, Clone, Default)]
+pub struct ConfigSource {
     /// A preset from configs/ (see `randpol train --preset help`).
     #[arg(long)]
     pub preset: Option<String>,
@@ -28,6 +29,35 @@ pub struct TrainArgs {
     /// Override one config key, e.g. --set algorithm.learning_rate=3e-4 (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub overrides: Vec<String>,
+}
+
+impl ConfigSource {
+    fn is_empty(&self) -> bool {
+        self.preset.is_none() && self.config.is_none() && self.overrides.is_empty()
+    }
+
+    /// The resolved config, with `extra` overrides applied after the user's.
+    pub fn load(&self, extra: &[String]) -> Result<TrainConfig> {
+        let mut overrides = self.overrides.clone();
+        overrides.extend_from_slice(extra);
+        TrainConfig::load(self.preset.as_deref(), self.config.as_deref(), &overrides)
+    }
+
+    /// A run's name: the preset's, or the config file's stem.
+    pub fn name(&self) -> Option<String> {
+        self.preset.clone().or_else(|| {
+            self.config
+                .as_deref()
+                .and_then(Path::file_stem)
+                .map(|s| s.to_string_lossy().into_owned())
+        })
+    }
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct TrainArgs {
+    #[command(flatten)]
+    pub source: ConfigSource,
     #[arg(long)]
     pub seed: Option<u64>,
     /// Run directory (default runs/<preset>-s<seed>).
@@ -62,15 +92,6 @@ pub fn newest_readable_checkpoint(
         }
     }
     (None, refused)
-}
-
-/// A run's name: the preset's, or the config file's stem.
-pub fn run_name(preset: Option<&str>, config: Option<&Path>) -> Option<String> {
-    preset.map(str::to_string).or_else(|| {
-        config
-            .and_then(Path::file_stem)
-            .map(|s| s.to_string_lossy().into_owned())
-    })
 }
 
 /// Checkpoints of a run, newest first.
@@ -126,7 +147,7 @@ impl Outcome {
 pub fn run(args: TrainArgs) -> Result<Outcome> {
     let (cfg, run_dir, resuming) = match &args.resume {
         Some(dir) => {
-            if args.preset.is_some() || args.config.is_some() || !args.overrides.is_empty() {
+            if !args.source.is_empty() {
                 bail!(
                     "--resume takes its config from {}; drop --preset/--config/--set",
                     dir.display()
@@ -137,14 +158,13 @@ pub fn run(args: TrainArgs) -> Result<Outcome> {
             (cfg, dir.clone(), true)
         }
         None => {
-            let mut overrides = args.overrides.clone();
-            if let Some(s) = args.seed {
-                overrides.push(format!("runner.seed={s}"));
-            }
-            let cfg =
-                TrainConfig::load(args.preset.as_deref(), args.config.as_deref(), &overrides)?;
-            let name = run_name(args.preset.as_deref(), args.config.as_deref())
-                .unwrap_or_else(|| "run".into());
+            let seed: Vec<String> = args
+                .seed
+                .map(|s| format!("runner.seed={s}"))
+                .into_iter()
+                .collect();
+            let cfg = args.source.load(&seed)?;
+            let name = args.source.name().unwrap_or_else(|| "run".into());
             let dir = args
                 .out
                 .clone()
