@@ -55,6 +55,18 @@ fn a_bad_set_fails_before_anything_runs_naming_the_key() {
         "algorithm.clip_param=-1",
     ]);
     assert!(!ok && err.contains("algorithm.clip_param"), "{err}");
+    // An option that only RANDPOL's fixed features support, asked of PPO.
+    let (ok, _, err) = randpol(&[
+        "train",
+        "--preset",
+        "pendulum-ppo",
+        "--set",
+        "algorithm.actor_step=\"natural\"",
+    ]);
+    assert!(
+        !ok && err.contains("algorithm.actor_step") && err.contains("randpol"),
+        "{err}"
+    );
 }
 
 #[test]

@@ -82,10 +82,10 @@ fn ridge_critic_reaches_a_lower_value_loss_than_sgd_on_the_same_batch() {
     assert!(e_ridge < e_sgd, "ridge {e_ridge} vs sgd {e_sgd}");
 }
 
-fn resume_matches(preset: &str) {
+fn resume_matches(preset: &str, overrides: &[&str]) {
     let n = 3;
-    let dir = common::temp_dir(&format!("resume-{preset}"));
-    let cfg = common::config(preset, &[]);
+    let dir = common::temp_dir(&format!("resume-{preset}-{}", overrides.len()));
+    let cfg = common::config(preset, overrides);
     let text = cfg.to_toml();
     let mut straight = common::runner_from(&cfg);
     for _ in 0..2 * n {
@@ -118,14 +118,19 @@ fn resume_matches(preset: &str) {
     );
     assert_eq!(straight.update.adam, resumed.update.adam);
     assert_eq!(straight.update.learning_rate, resumed.update.learning_rate);
+    assert_eq!(
+        straight.update.natural_learning_rate,
+        resumed.update.natural_learning_rate
+    );
     assert_eq!(straight.episodes, resumed.episodes);
     assert_eq!(straight.obs_normalizer, resumed.obs_normalizer);
 }
 
 #[test]
 fn n_iterations_plus_resume_plus_n_equals_2n_straight() {
-    resume_matches("pendulum-ppo");
-    resume_matches("pendulum-randpol");
+    resume_matches("pendulum-ppo", &[]);
+    resume_matches("pendulum-randpol", &[]);
+    resume_matches("pendulum-randpol", &["algorithm.actor_step=\"natural\""]);
 }
 
 #[test]

@@ -1,4 +1,4 @@
-//! Learning tests: both algorithms must lift the mean Pendulum return from
+//! Learning tests: both algorithms (and RANDPOL with its natural actor step) must lift the mean Pendulum return from
 //! the random policy's (about -1200) above -400 within 1M env steps, for
 //! each of three fixed seeds.
 
@@ -9,9 +9,11 @@ const TARGET: f64 = -400.0;
 
 /// Trains until the mean of the last 100 full-length episodes beats the
 /// target; returns (steps used, mean return then, first mean seen).
-fn steps_to_target(preset: &str, seed: u64) -> (u64, f64, f64) {
+fn steps_to_target(preset: &str, extra: &[&str], seed: u64) -> (u64, f64, f64) {
     let seed_set = format!("runner.seed={seed}");
-    let mut r = common::runner(preset, &[&seed_set, "runner.max_iterations=1000"]);
+    let mut overrides = vec![seed_set.as_str(), "runner.max_iterations=1000"];
+    overrides.extend(extra);
+    let mut r = common::runner(preset, &overrides);
     let mut first = None;
     while r.total_steps < BUDGET {
         let log = r.run_iteration().unwrap();
@@ -32,9 +34,9 @@ fn steps_to_target(preset: &str, seed: u64) -> (u64, f64, f64) {
     )
 }
 
-fn check(preset: &str) {
+fn check(preset: &str, extra: &[&str]) {
     for seed in [1, 2, 3] {
-        let (steps, reached, first) = steps_to_target(preset, seed);
+        let (steps, reached, first) = steps_to_target(preset, extra, seed);
         eprintln!(
             "{preset} seed {seed}: first full-window mean {first:.1}, reached {reached:.1} after {steps} steps"
         );
@@ -47,10 +49,15 @@ fn check(preset: &str) {
 
 #[test]
 fn ppo_learns_pendulum_for_three_seeds() {
-    check("pendulum-ppo");
+    check("pendulum-ppo", &[]);
 }
 
 #[test]
 fn randpol_learns_pendulum_for_three_seeds() {
-    check("pendulum-randpol");
+    check("pendulum-randpol", &[]);
+}
+
+#[test]
+fn randpol_with_the_natural_actor_step_learns_pendulum_for_three_seeds() {
+    check("pendulum-randpol", &["algorithm.actor_step=\"natural\""]);
 }

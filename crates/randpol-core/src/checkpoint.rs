@@ -38,6 +38,9 @@ struct RunState {
     iteration: usize,
     total_steps: u64,
     learning_rate: f64,
+    /// The natural actor step's size; absent in checkpoints written before it existed.
+    #[serde(default)]
+    natural_learning_rate: Option<f64>,
     adam_t: u64,
     action_rng: ChaCha8Rng,
     shuffle_rng: ChaCha8Rng,
@@ -142,6 +145,7 @@ pub fn save(
         iteration: runner.iteration,
         total_steps: runner.total_steps,
         learning_rate: runner.update.learning_rate,
+        natural_learning_rate: Some(runner.update.natural_learning_rate),
         adam_t: runner.update.adam.t,
         action_rng: runner.action_rng.clone(),
         shuffle_rng: runner.update.shuffle_rng.clone(),
@@ -379,6 +383,9 @@ pub fn load(path: &Path, runner: &mut OnPolicyRunner) -> Result<(), CheckpointEr
     runner.update.adam.v = adam_v;
     runner.update.adam.t = state.adam_t;
     runner.update.learning_rate = state.learning_rate;
+    if let Some(lr) = state.natural_learning_rate {
+        runner.update.natural_learning_rate = lr;
+    }
     runner.update.shuffle_rng = state.shuffle_rng;
     runner.action_rng = state.action_rng;
     runner.episodes = state.episodes;

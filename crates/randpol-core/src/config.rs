@@ -32,6 +32,17 @@ pub enum CriticFit {
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
+pub enum ActorStep {
+    /// Adam on the actor's trainable tensors with the shared learning rate (the paper).
+    Adam,
+    /// RANDPOL only: the readout moves along its natural gradient (the
+    /// features' second-moment matrix solved against the gradient), with a
+    /// KL-adaptive step size; the std keeps Adam.
+    Natural,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum CriticObs {
     /// The critic reads the privileged observation.
     Privileged,
@@ -62,7 +73,17 @@ pub struct AlgorithmConfig {
     pub critic_fit: CriticFit,
     /// Ridge strength, relative to the mean squared feature (scale-free).
     pub ridge_lambda: f64,
+    pub actor_step: ActorStep,
+    /// Damping of the natural step's second-moment matrix, relative to its
+    /// mean feature diagonal (scale-free, like `ridge_lambda`).
+    pub natural_damping: f64,
+    /// First step size of the natural step; it then follows the adaptive-KL
+    /// rule towards `desired_kl` within [1e-4, 1].
+    pub natural_learning_rate: f64,
 }
+
+/// Bounds of the natural step size under the adaptive-KL rule.
+pub const NATURAL_LR_RANGE: (f64, f64) = (1e-4, 1.0);
 
 impl Default for AlgorithmConfig {
     /// rsl_rl's PPO defaults (as Isaac Lab's Go2 config sets them).
@@ -87,6 +108,9 @@ impl Default for AlgorithmConfig {
             reward_normalization: false,
             critic_fit: CriticFit::Sgd,
             ridge_lambda: 1e-3,
+            actor_step: ActorStep::Adam,
+            natural_damping: 0.1,
+            natural_learning_rate: 0.05,
         }
     }
 }
@@ -218,6 +242,25 @@ impl AlgorithmConfig {
             &k("ridge_lambda"),
             self.ridge_lambda,
             "a number >= 0",
+        )?;
+        check(
+            self.natural_damping >= 0.0,
+            &k("natural_damping"),
+            self.natural_damping,
+            "a number >= 0",
+        )?;
+        check(
+            self.natural_learning_rate >= NATURAL_LR_RANGE.0
+                && self.natural_learning_rate <= NATURAL_LR_RANGE.1,
+            &k("natural_learning_rate"),
+            self.natural_learning_rate,
+            "a number in [1e-4, 1]",
+        )?;
+        check(
+            !(self.kind == AlgorithmKind::Ppo && self.actor_step == ActorStep::Natural),
+            &k("actor_step"),
+            "\"natural\"",
+            "\"adam\" for PPO (the natural step needs a fixed feature map: kind = \"randpol\")",
         )?;
         check(
             !(self.kind == AlgorithmKind::Ppo && self.critic_fit == CriticFit::Ridge),

@@ -132,6 +132,12 @@ impl IterationLog {
                 steps_per_iteration as f64 / (self.collection_time + self.learning_time).max(1e-12),
             ),
         ];
+        if self.update.natural_learning_rate > 0.0 {
+            v.push((
+                "Loss/natural_learning_rate".into(),
+                self.update.natural_learning_rate,
+            ));
+        }
         if let Some(r) = self.mean_reward {
             v.push(("Train/mean_reward".into(), r));
         }

@@ -3,6 +3,7 @@
 pub mod loss;
 pub mod mlp_model;
 pub mod model;
+pub mod natural;
 pub mod randpol_model;
 pub mod ridge;
 pub mod update;

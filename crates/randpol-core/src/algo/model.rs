@@ -84,6 +84,26 @@ pub trait ActorCritic: Send {
         )
     }
 
+    /// Estimates the actor readout's Fisher matrix from the kept features
+    /// (`actor_step = "natural"`); only RANDPOL has one.
+    fn prepare_natural_actor(
+        &mut self,
+        _st: &RolloutStorage,
+        _damping: f64,
+    ) -> Result<(), String> {
+        Err(
+            "actor_step = \"natural\" needs a fixed feature map (algorithm.kind = \"randpol\")"
+                .into(),
+        )
+    }
+
+    /// Turns the actor readout's gradient in the gradient buffer into its
+    /// natural gradient; returns the range of the buffer it covers and
+    /// `g . F^-1 g` (the step's KL per squared step size, times 2).
+    fn natural_actor_gradient(&mut self) -> (Range<usize>, f64) {
+        (0..0, 0.0)
+    }
+
     /// Whether the rollout storage must keep observations (PPO re-runs the
     /// networks on them; RANDPOL keeps features instead).
     fn needs_stored_observations(&self) -> bool;

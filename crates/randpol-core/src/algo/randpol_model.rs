@@ -69,6 +69,7 @@ pub struct RandomFeatureActorCritic {
     act_actor_ws: MlpWorkspace,
     act_critic_ws: MlpWorkspace,
     scratch: Vec<TaskScratch>,
+    natural: super::natural::NaturalPreconditioner,
 }
 
 impl RandomFeatureActorCritic {
@@ -157,6 +158,7 @@ impl RandomFeatureActorCritic {
             critic_w,
             critic_b,
             scratch,
+            natural: Default::default(),
         }
     }
 
@@ -380,6 +382,22 @@ impl ActorCritic for RandomFeatureActorCritic {
             *g = *d as f32;
         }
         sums
+    }
+
+    fn prepare_natural_actor(&mut self, st: &RolloutStorage, damping: f64) -> Result<(), String> {
+        let fa = self.actor_features.dim();
+        self.natural
+            .prepare(&self.kept_actor, st.num_samples(), fa, damping)
+    }
+
+    fn natural_actor_gradient(&mut self) -> (std::ops::Range<usize>, f64) {
+        let a = self.shape.action_dim;
+        let mut std = vec![0.0f32; a];
+        self.effective_std(&mut std);
+        let (aw, ab) = (self.actor_w, self.actor_b);
+        let (w, b) = self.grads[aw..ab + a].split_at_mut(ab - aw);
+        let quad = self.natural.apply(w, b, &std);
+        (aw..ab + a, quad)
     }
 
     fn fit_critic_ridge(&mut self, st: &RolloutStorage, lambda: f64) -> Result<(), String> {

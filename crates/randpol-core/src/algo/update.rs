@@ -4,7 +4,7 @@
 
 use super::loss::LossCoefs;
 use super::model::ActorCritic;
-use crate::config::{AlgorithmConfig, CriticFit, Schedule};
+use crate::config::{ActorStep, AlgorithmConfig, CriticFit, NATURAL_LR_RANGE, Schedule};
 use crate::nn::DiagGaussian;
 use crate::nn::gaussian::MIN_STD;
 use crate::optim::{Adam, clip_grad_norm};
@@ -24,15 +24,23 @@ pub struct UpdateStats {
     pub clip_fraction: f64,
     pub learning_rate: f64,
     pub mean_std: f64,
+    /// The natural step size after the update (0 when the actor uses Adam).
+    #[serde(default)]
+    pub natural_learning_rate: f64,
 }
 
 /// rsl_rl's adaptive schedule: divide by 1.5 above twice the target KL,
 /// multiply by 1.5 below half of it, clamped to [1e-5, 1e-2].
 pub fn adapt_learning_rate(lr: f64, kl: f64, desired_kl: f64) -> f64 {
+    adapt_learning_rate_within(lr, kl, desired_kl, (1e-5, 1e-2))
+}
+
+/// The same rule within other bounds (the natural step's sizes are in other units).
+pub fn adapt_learning_rate_within(lr: f64, kl: f64, desired_kl: f64, bounds: (f64, f64)) -> f64 {
     if kl > 2.0 * desired_kl {
-        (lr / 1.5).max(1e-5)
+        (lr / 1.5).max(bounds.0)
     } else if kl > 0.0 && kl < desired_kl / 2.0 {
-        (lr * 1.5).min(1e-2)
+        (lr * 1.5).min(bounds.1)
     } else {
         lr
     }
@@ -44,6 +52,9 @@ pub struct PpoUpdate {
     pub learning_rate: f64,
     pub adam: Adam,
     pub shuffle_rng: ChaCha8Rng,
+    /// The natural actor step's current size (`actor_step = "natural"`).
+    #[serde(default)]
+    pub natural_learning_rate: f64,
     #[serde(skip)]
     perm: Vec<u32>,
 }
@@ -55,6 +66,7 @@ impl PpoUpdate {
             learning_rate: cfg.learning_rate,
             adam: Adam::new(num_params),
             shuffle_rng: stream(seed, Stream::Shuffle),
+            natural_learning_rate: cfg.natural_learning_rate,
             perm: Vec::new(),
         }
     }
@@ -72,6 +84,10 @@ impl PpoUpdate {
         let ridge = cfg.critic_fit == CriticFit::Ridge;
         if ridge {
             model.fit_critic_ridge(st, cfg.ridge_lambda)?;
+        }
+        let natural = cfg.actor_step == ActorStep::Natural;
+        if natural {
+            model.prepare_natural_actor(st, cfg.natural_damping)?;
         }
         let total = st.num_samples();
         let mb = total / cfg.num_mini_batches;
@@ -109,6 +125,13 @@ impl PpoUpdate {
         } else {
             0..model.layout().total
         };
+        // With the natural actor step, Adam and the norm clip see only the std
+        // and the critic: the natural step's size is set by the KL instead.
+        let adam_range = if natural {
+            std_range.start..trained.end
+        } else {
+            trained.clone()
+        };
         let mut stats = UpdateStats::default();
         let mut std = vec![0.0f32; a_dim];
         let steps = cfg.num_learning_epochs * cfg.num_mini_batches;
@@ -137,9 +160,28 @@ impl PpoUpdate {
                 if ridge {
                     grads[critic.clone()].fill(0.0);
                 }
-                clip_grad_norm(&mut grads[trained.clone()], cfg.max_grad_norm);
+                clip_grad_norm(&mut grads[adam_range.clone()], cfg.max_grad_norm);
+                if natural {
+                    self.natural_learning_rate = adapt_learning_rate_within(
+                        self.natural_learning_rate,
+                        kl,
+                        cfg.desired_kl,
+                        NATURAL_LR_RANGE,
+                    );
+                    let (readout, quad) = model.natural_actor_gradient();
+                    let mut lr = self.natural_learning_rate;
+                    if quad > 0.0 {
+                        lr = lr.min((2.0 * cfg.desired_kl / quad).sqrt());
+                    }
+                    let lr = lr as f32;
+                    let (params, grads) = model.params_and_grads();
+                    for i in readout {
+                        params[i] -= lr * grads[i];
+                    }
+                }
+                let (params, grads) = model.params_and_grads();
                 self.adam
-                    .step(params, grads, self.learning_rate, trained.clone());
+                    .step(params, grads, self.learning_rate, adam_range.clone());
 
                 stats.value_loss += sums.value / mb as f64;
                 stats.surrogate_loss += sums.surrogate / mb as f64;
@@ -156,6 +198,9 @@ impl PpoUpdate {
         stats.kl /= n;
         stats.clip_fraction /= n;
         stats.learning_rate = self.learning_rate;
+        if natural {
+            stats.natural_learning_rate = self.natural_learning_rate;
+        }
         model.effective_std(&mut std);
         stats.mean_std = std.iter().map(|&s| s as f64).sum::<f64>() / a_dim as f64;
         Ok(stats)
