@@ -127,6 +127,10 @@ pub struct ModelConfig {
     pub critic_obs: CriticObs,
     /// RANDPOL: frozen weights and biases are U[-s/sqrt(fan_in), s/sqrt(fan_in)].
     pub feature_init_scale: f64,
+    /// RANDPOL: the critic's own init scale (default: `feature_init_scale`).
+    /// A value function of the tracking rewards depends on products such as
+    /// command x velocity, which near-linear features barely express.
+    pub critic_feature_init_scale: Option<f64>,
 }
 
 impl Default for ModelConfig {
@@ -138,6 +142,7 @@ impl Default for ModelConfig {
             init_std: 1.0,
             critic_obs: CriticObs::Privileged,
             feature_init_scale: 1.0,
+            critic_feature_init_scale: None,
         }
     }
 }
@@ -300,6 +305,9 @@ impl ModelConfig {
             self.feature_init_scale,
             "a number > 0",
         )?;
+        if let Some(s) = self.critic_feature_init_scale {
+            check(s > 0.0, &k("critic_feature_init_scale"), s, "a number > 0")?;
+        }
         Ok(())
     }
 }

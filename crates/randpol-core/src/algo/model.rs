@@ -86,11 +86,7 @@ pub trait ActorCritic: Send {
 
     /// Estimates the actor readout's Fisher matrix from the kept features
     /// (`actor_step = "natural"`); only RANDPOL has one.
-    fn prepare_natural_actor(
-        &mut self,
-        _st: &RolloutStorage,
-        _damping: f64,
-    ) -> Result<(), String> {
+    fn prepare_natural_actor(&mut self, _st: &RolloutStorage, _damping: f64) -> Result<(), String> {
         Err(
             "actor_step = \"natural\" needs a fixed feature map (algorithm.kind = \"randpol\")"
                 .into(),

@@ -95,7 +95,13 @@ impl RandomFeatureActorCritic {
         );
         let mut frozen = vec![0.0f32; frozen_layout.total];
         let mut rng = stream(seed, Stream::FrozenFeatures);
-        for net in [&actor_net, &critic_net] {
+        let critic_scale = cfg
+            .critic_feature_init_scale
+            .unwrap_or(cfg.feature_init_scale);
+        for (net, scale) in [
+            (&actor_net, cfg.feature_init_scale),
+            (&critic_net, critic_scale),
+        ] {
             for l in 0..net.num_layers() {
                 let (wr, br, fan_in, _) = net.layer_ranges(l);
                 let (w, b) = frozen.split_at_mut(br.start);
@@ -104,7 +110,7 @@ impl RandomFeatureActorCritic {
                     &mut w[wr],
                     &mut b[..br.len()],
                     fan_in,
-                    cfg.feature_init_scale as f32,
+                    scale as f32,
                 );
             }
         }
