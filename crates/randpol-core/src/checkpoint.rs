@@ -43,6 +43,9 @@ struct RunState {
     natural_learning_rate: Option<f64>,
     adam_t: u64,
     action_rng: ChaCha8Rng,
+    /// The correlated exploration noise in flight (empty for white noise).
+    #[serde(default)]
+    exploration_noise: Vec<f32>,
     shuffle_rng: ChaCha8Rng,
     episodes: EpisodeStats,
     obs_normalizer_count: Option<u64>,
@@ -148,6 +151,7 @@ pub fn save(
         natural_learning_rate: Some(runner.update.natural_learning_rate),
         adam_t: runner.update.adam.t,
         action_rng: runner.action_rng.clone(),
+        exploration_noise: runner.exploration_noise.clone(),
         shuffle_rng: runner.update.shuffle_rng.clone(),
         episodes: runner.episodes.clone(),
         obs_normalizer_count: runner.obs_normalizer.as_ref().map(|n| n.count),
@@ -388,6 +392,7 @@ pub fn load(path: &Path, runner: &mut OnPolicyRunner) -> Result<(), CheckpointEr
     }
     runner.update.shuffle_rng = state.shuffle_rng;
     runner.action_rng = state.action_rng;
+    runner.exploration_noise = state.exploration_noise;
     runner.episodes = state.episodes;
     runner.iteration = state.iteration;
     runner.total_steps = state.total_steps;

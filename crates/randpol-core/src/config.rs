@@ -80,6 +80,12 @@ pub struct AlgorithmConfig {
     /// First step size of the natural step; it then follows the adaptive-KL
     /// rule towards `desired_kl` within [1e-4, 1].
     pub natural_learning_rate: f64,
+    /// Lag-one correlation of the exploration noise across policy steps
+    /// (0 = white noise, rsl_rl's). Each action is still drawn from the
+    /// policy's Gaussian; only successive draws are correlated, so a leg
+    /// perturbation lasts long enough (0.9: about 0.2 s at 50 Hz) to move
+    /// the robot instead of being filtered out by the PD loop.
+    pub exploration_correlation: f64,
 }
 
 /// Bounds of the natural step size under the adaptive-KL rule.
@@ -111,6 +117,7 @@ impl Default for AlgorithmConfig {
             actor_step: ActorStep::Adam,
             natural_damping: 0.1,
             natural_learning_rate: 0.05,
+            exploration_correlation: 0.0,
         }
     }
 }
@@ -247,6 +254,12 @@ impl AlgorithmConfig {
             &k("ridge_lambda"),
             self.ridge_lambda,
             "a number >= 0",
+        )?;
+        check(
+            (0.0..1.0).contains(&self.exploration_correlation),
+            &k("exploration_correlation"),
+            self.exploration_correlation,
+            "a number in [0, 1)",
         )?;
         check(
             self.natural_damping >= 0.0,

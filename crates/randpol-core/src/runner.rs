@@ -13,7 +13,9 @@ use crate::nn::DiagGaussian;
 use crate::normalizer::{EmpiricalNormalizer, RewardNormalizer};
 use crate::rng::{Stream, env_seed, stream};
 use crate::storage::{RolloutStorage, bootstrap_time_out};
+use rand::Rng;
 use rand_chacha::ChaCha8Rng;
+use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
 use std::time::Instant;
@@ -164,6 +166,9 @@ pub struct OnPolicyRunner {
     pub critic_normalizer: Option<EmpiricalNormalizer>,
     pub reward_normalizer: Option<RewardNormalizer>,
     pub action_rng: ChaCha8Rng,
+    /// Standardized exploration noise per env and action dimension, kept
+    /// across steps when `exploration_correlation > 0` (empty otherwise).
+    pub exploration_noise: Vec<f32>,
     pub episodes: EpisodeStats,
     pub iteration: usize,
     pub total_steps: u64,
@@ -237,6 +242,7 @@ impl OnPolicyRunner {
                 .reward_normalization
                 .then(|| RewardNormalizer::new(n, algo_cfg.gamma)),
             action_rng: stream(seed, Stream::ActionNoise),
+            exploration_noise: Vec::new(),
             episodes: EpisodeStats::new(n),
             iteration: 0,
             total_steps: 0,
@@ -306,6 +312,7 @@ impl OnPolicyRunner {
         let (n, a) = (spec.num_envs, spec.action_dim);
         let (od, cd) = (self.storage.obs_dim, self.storage.critic_obs_dim);
         let gamma = self.algo_cfg.gamma as f32;
+        let rho = self.algo_cfg.exploration_correlation as f32;
         self.model.effective_std(&mut self.std);
         for t in 0..self.storage.num_steps {
             self.model.act(
@@ -317,15 +324,31 @@ impl OnPolicyRunner {
                 Some(t),
             );
             let base = t * n;
-            for e in 0..n {
-                let s = base + e;
-                let lp = DiagGaussian::sample(
-                    &mut self.action_rng,
-                    &self.mu[e * a..(e + 1) * a],
-                    &self.std,
-                    &mut self.actions[e * a..(e + 1) * a],
-                );
-                self.storage.log_probs[s] = lp;
+            if rho > 0.0 {
+                if self.exploration_noise.is_empty() {
+                    self.exploration_noise = (0..n * a)
+                        .map(|_| self.action_rng.sample(StandardNormal))
+                        .collect();
+                }
+                for e in 0..n {
+                    self.storage.log_probs[base + e] = DiagGaussian::sample_correlated(
+                        &mut self.action_rng,
+                        &self.mu[e * a..(e + 1) * a],
+                        &self.std,
+                        rho,
+                        &mut self.exploration_noise[e * a..(e + 1) * a],
+                        &mut self.actions[e * a..(e + 1) * a],
+                    );
+                }
+            } else {
+                for e in 0..n {
+                    self.storage.log_probs[base + e] = DiagGaussian::sample(
+                        &mut self.action_rng,
+                        &self.mu[e * a..(e + 1) * a],
+                        &self.std,
+                        &mut self.actions[e * a..(e + 1) * a],
+                    );
+                }
             }
             let st = &mut self.storage;
             if !st.obs.is_empty() {
@@ -359,8 +382,14 @@ impl OnPolicyRunner {
                 .record(&buf.rewards, &buf.terminated, &buf.truncated);
             self.rewards.copy_from_slice(&buf.rewards);
             for e in 0..n {
-                self.storage.dones[base + e] =
-                    (buf.terminated[e] != 0 || buf.truncated[e] != 0) as u8;
+                let done = buf.terminated[e] != 0 || buf.truncated[e] != 0;
+                self.storage.dones[base + e] = done as u8;
+                // A new episode starts from fresh (stationary) noise.
+                if done && rho > 0.0 {
+                    for x in &mut self.exploration_noise[e * a..(e + 1) * a] {
+                        *x = self.action_rng.sample(StandardNormal);
+                    }
+                }
             }
             let truncated: &[u8] = &buf.truncated;
             if let Some(rn) = &mut self.reward_normalizer {

@@ -61,6 +61,32 @@ impl DiagGaussian {
         }
         lp
     }
+
+    /// Like [`sample`](Self::sample), but the standardized noise `eps` of
+    /// each dimension follows an AR(1) process across calls:
+    /// `eps <- rho eps + sqrt(1 - rho^2) xi`. Its marginal stays N(0, 1), so
+    /// each action is still distributed N(mu, std^2) and the returned
+    /// log-prob is that density; `rho = 0` is white noise.
+    #[inline]
+    pub fn sample_correlated<R: Rng>(
+        rng: &mut R,
+        mu: &[f32],
+        std: &[f32],
+        rho: f32,
+        eps: &mut [f32],
+        out: &mut [f32],
+    ) -> f32 {
+        let fresh = (1.0 - rho * rho).sqrt();
+        let mut lp = 0.0f32;
+        for j in 0..mu.len() {
+            let xi: f32 = rng.sample(StandardNormal);
+            let e = rho * eps[j] + fresh * xi;
+            eps[j] = e;
+            out[j] = mu[j] + std[j] * e;
+            lp += -0.5 * e * e - std[j].ln() - HALF_LN_2PI;
+        }
+        lp
+    }
 }
 
 #[cfg(test)]
@@ -85,5 +111,25 @@ mod tests {
             DiagGaussian::kl(&[0.3, -1.0], &[0.7, 1.1], &[0.3, -1.0], &[0.7, 1.1]),
             0.0
         );
+    }
+
+    #[test]
+    fn correlated_noise_keeps_unit_variance_and_has_the_asked_lag_one_correlation() {
+        use rand::SeedableRng;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let (mut eps, mut out) = ([0.0f32], [0.0f32]);
+        let n = 200_000;
+        let (mut prev, mut sum_sq, mut sum_lag) = (0.0f64, 0.0f64, 0.0f64);
+        for _ in 0..n {
+            DiagGaussian::sample_correlated(&mut rng, &[0.0], &[1.0], 0.9, &mut eps, &mut out);
+            let x = out[0] as f64;
+            sum_sq += x * x;
+            sum_lag += x * prev;
+            prev = x;
+        }
+        let var = sum_sq / n as f64;
+        let rho = sum_lag / sum_sq;
+        assert!((var - 1.0).abs() < 0.05, "variance {var}");
+        assert!((rho - 0.9).abs() < 0.01, "lag-1 correlation {rho}");
     }
 }
