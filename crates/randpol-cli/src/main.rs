@@ -6,8 +6,7 @@
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
-use randpol::{bench, config, eval, group_thousands, report, sweep, train};
-use std::path::PathBuf;
+use randpol::{bench, eval, group_thousands, report, sweep, train};
 
 #[derive(Parser)]
 #[command(
@@ -28,14 +27,7 @@ enum Command {
     /// protocol; prints Table I's metrics and writes eval.json.
     Eval(eval::EvalArgs),
     /// Print trainable and total parameter counts of a preset or config.
-    Params {
-        #[arg(long)]
-        preset: Option<String>,
-        #[arg(long)]
-        config: Option<PathBuf>,
-        #[arg(long = "set", value_name = "KEY=VALUE")]
-        overrides: Vec<String>,
-    },
+    Params(train::ConfigSource),
     /// Tables I and II (mean ± std across seeds) and learning-curve figures over run directories.
     Report(report::ReportArgs),
     /// Train N seeds of a preset one after another (skipping finished ones,
@@ -53,11 +45,7 @@ fn main() {
     let result: Result<i32> = match cli.command {
         Command::Train(args) => train::run(args).map(train::Outcome::exit_code),
         Command::Eval(args) => eval::run(args).map(|_| 0),
-        Command::Params {
-            preset,
-            config,
-            overrides,
-        } => params(preset.as_deref(), config.as_deref(), &overrides).map(|()| 0),
+        Command::Params(source) => params(&source).map(|()| 0),
         Command::Report(args) => report::run(args).map(|()| 0),
         Command::Sweep(args) => sweep::run(args),
         Command::Bench { what } => bench::run(what).map(|()| 0),
@@ -72,16 +60,10 @@ fn main() {
     }
 }
 
-fn params(
-    preset: Option<&str>,
-    file: Option<&std::path::Path>,
-    overrides: &[String],
-) -> Result<()> {
-    let cfg = config::TrainConfig::load(preset, file, overrides)?;
+fn params(source: &train::ConfigSource) -> Result<()> {
+    let cfg = source.load(&[])?;
     let size = cfg.model_size();
-    let name = preset
-        .map(str::to_string)
-        .unwrap_or_else(|| file.unwrap().display().to_string());
+    let name = source.name().unwrap_or_else(|| "the default config".into());
     println!(
         "{name} ({:?}, obs {} / critic {} / actions {})",
         cfg.algorithm.kind, size.obs_dim, size.critic_in_dim, size.action_dim

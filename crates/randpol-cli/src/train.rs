@@ -17,7 +17,7 @@ use crate::interrupt;
 use crate::metrics::MetricsCsv;
 use crate::tensorboard::{self, EventWriter};
 
-/// Where a run's config comes from: `train` and `sweep` share these flags.
+/// Where a run's config comes from: `train`, `sweep` and `params` share these flags.
 #[derive(Args, Debug, Clone, Default)]
 pub struct ConfigSource {
     /// A preset from configs/ (see `randpol train --preset help`).

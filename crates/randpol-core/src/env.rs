@@ -4,6 +4,7 @@
 //! structure-of-arrays, row-major `[num_envs, dim]`, in `f32`, so that a
 //! policy forward pass reads them directly as a matrix.
 
+use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
 /// Per-step outputs of a [`VecEnv`], owned by the env and overwritten by each step.
@@ -30,6 +31,67 @@ impl StepBuffers {
             terminated: vec![0; num_envs],
             truncated: vec![0; num_envs],
         }
+    }
+}
+
+/// [`StepBuffers`] as an env checkpoint stores them: floats as IEEE bits,
+/// so a resume is exact whatever JSON parser reads the file.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SavedStepBuffers {
+    obs: Vec<u32>,
+    critic_obs: Vec<u32>,
+    rewards: Vec<u32>,
+    terminated: Vec<u8>,
+    truncated: Vec<u8>,
+}
+
+impl SavedStepBuffers {
+    pub fn save(b: &StepBuffers) -> Self {
+        let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect();
+        Self {
+            obs: bits(&b.obs),
+            critic_obs: bits(&b.critic_obs),
+            rewards: bits(&b.rewards),
+            terminated: b.terminated.clone(),
+            truncated: b.truncated.clone(),
+        }
+    }
+
+    /// Checks every length against `num_envs` rows; the error names `task`
+    /// and the field.
+    pub fn check(
+        &self,
+        task: &str,
+        num_envs: usize,
+        obs_dim: usize,
+        critic_obs_dim: usize,
+    ) -> Result<(), String> {
+        let n = num_envs;
+        for (name, got, want) in [
+            ("obs", self.obs.len(), n * obs_dim),
+            ("critic_obs", self.critic_obs.len(), n * critic_obs_dim),
+            ("rewards", self.rewards.len(), n),
+            ("terminated", self.terminated.len(), n),
+            ("truncated", self.truncated.len(), n),
+        ] {
+            if got != want {
+                return Err(format!(
+                    "{task}: saved state field buffers.{name} has length {got}, expected {want}"
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Overwrites `b` (call [`check`](Self::check) first).
+    pub fn restore(self, b: &mut StepBuffers) {
+        let floats = |v: Vec<u32>| v.into_iter().map(f32::from_bits).collect();
+        b.obs = floats(self.obs);
+        b.critic_obs = floats(self.critic_obs);
+        b.rewards = floats(self.rewards);
+        b.terminated = self.terminated;
+        b.truncated = self.truncated;
     }
 }
 

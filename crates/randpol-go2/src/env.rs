@@ -68,7 +68,7 @@ use std::sync::Arc;
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use randpol_core::env::{EnvSpec, EpisodeExtras, StepBuffers, VecEnv};
+use randpol_core::env::{EnvSpec, EpisodeExtras, SavedStepBuffers, StepBuffers, VecEnv};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -141,7 +141,7 @@ const TERM_NUMERICAL: usize = 3;
 /// calves per leg (the foot sphere on the calf body is not part of it).
 const NUM_UNDESIRED: usize = 2 + 3 * NUM_LEGS;
 
-const STATE_FORMAT: &str = "randpol-go2/v1";
+const STATE_FORMAT: &str = "randpol-go2/v2";
 /// MuJoCo state saved per env: everything `mj_step` reads, including the
 /// solver's warm start, so a resumed run is bit-identical.
 const MJ_STATE_SPEC: u32 = MjtState::mjSTATE_INTEGRATION as u32;
@@ -1537,11 +1537,7 @@ impl VecEnv for Go2VecEnv {
             logs: self.logs,
             terrain: self.terrain_curriculum.clone(),
             envs,
-            obs: b.obs.iter().map(|x| x.to_bits()).collect(),
-            critic_obs: b.critic_obs.iter().map(|x| x.to_bits()).collect(),
-            rewards: b.rewards.iter().map(|x| x.to_bits()).collect(),
-            terminated: b.terminated.clone(),
-            truncated: b.truncated.clone(),
+            buffers: SavedStepBuffers::save(b),
         };
         serde_json::to_value(state).expect("go2 state is always representable as JSON")
     }
@@ -1569,20 +1565,7 @@ impl VecEnv for Go2VecEnv {
                 return Err(format!("go2: saved state of env {i} has the wrong size"));
             }
         }
-        let lens = [
-            ("obs", s.obs.len(), n * OBS_DIM),
-            ("critic_obs", s.critic_obs.len(), n * CRITIC_OBS_DIM),
-            ("rewards", s.rewards.len(), n),
-            ("terminated", s.terminated.len(), n),
-            ("truncated", s.truncated.len(), n),
-        ];
-        for (name, got, want) in lens {
-            if got != want {
-                return Err(format!(
-                    "go2: saved state field {name} has length {got}, expected {want}"
-                ));
-            }
-        }
+        s.buffers.check("go2", n, OBS_DIM, CRITIC_OBS_DIM)?;
         match (&self.c.terrain, &s.terrain) {
             (None, None) => {}
             (Some(map), Some(tc)) if tc.matches(map) && tc.num_envs() == n => {}
@@ -1639,12 +1622,7 @@ impl VecEnv for Go2VecEnv {
                 slot.origin = tc.env_origin(i);
             }
         }
-        let b = &mut self.buffers;
-        b.obs = s.obs.into_iter().map(f32::from_bits).collect();
-        b.critic_obs = s.critic_obs.into_iter().map(f32::from_bits).collect();
-        b.rewards = s.rewards.into_iter().map(f32::from_bits).collect();
-        b.terminated = s.terminated;
-        b.truncated = s.truncated;
+        s.buffers.restore(&mut self.buffers);
         Ok(())
     }
 }
@@ -1666,11 +1644,7 @@ struct SavedState {
     #[serde(default)]
     terrain: Option<TerrainCurriculum>,
     envs: Vec<SavedEnv>,
-    obs: Vec<u32>,
-    critic_obs: Vec<u32>,
-    rewards: Vec<u32>,
-    terminated: Vec<u8>,
-    truncated: Vec<u8>,
+    buffers: SavedStepBuffers,
 }
 
 #[derive(Serialize, Deserialize)]

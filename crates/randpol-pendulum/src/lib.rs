@@ -18,7 +18,7 @@ use std::f64::consts::PI;
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use randpol_core::env::{EnvSpec, EpisodeExtras, StepBuffers, VecEnv};
+use randpol_core::env::{EnvSpec, EpisodeExtras, SavedStepBuffers, StepBuffers, VecEnv};
 use serde::{Deserialize, Serialize};
 
 /// Gravitational acceleration (m/s^2). `Pendulum-v1` defaults to 10, not 9.81.
@@ -48,7 +48,7 @@ pub const EXTRAS_KEY: &str = "Episode_Reward/pendulum_cost";
 
 /// Version tag written into [`VecEnv::save_state`] so that a state from an
 /// incompatible layout is refused instead of being misread.
-const STATE_FORMAT: &str = "randpol-pendulum/v1";
+const STATE_FORMAT: &str = "randpol-pendulum/v2";
 
 /// Configuration of a [`PendulumVecEnv`], read from the run's config file.
 ///
@@ -302,11 +302,7 @@ impl VecEnv for PendulumVecEnv {
             episode_steps: self.episode_steps.clone(),
             episode_reward_bits: f64_bits(&self.episode_reward),
             rng: self.rng.clone(),
-            obs_bits: f32_bits(&self.buffers.obs),
-            critic_obs_bits: f32_bits(&self.buffers.critic_obs),
-            rewards_bits: f32_bits(&self.buffers.rewards),
-            terminated: self.buffers.terminated.clone(),
-            truncated: self.buffers.truncated.clone(),
+            buffers: SavedStepBuffers::save(&self.buffers),
             pending_sum_bits: self.pending_sum.to_bits(),
             pending_count: self.pending_count,
         };
@@ -335,15 +331,6 @@ impl VecEnv for PendulumVecEnv {
             ("elapsed", s.elapsed.len(), n),
             ("episode_steps", s.episode_steps.len(), n),
             ("episode_reward_bits", s.episode_reward_bits.len(), n),
-            ("obs_bits", s.obs_bits.len(), n * OBS_DIM),
-            (
-                "critic_obs_bits",
-                s.critic_obs_bits.len(),
-                n * CRITIC_OBS_DIM,
-            ),
-            ("rewards_bits", s.rewards_bits.len(), n),
-            ("terminated", s.terminated.len(), n),
-            ("truncated", s.truncated.len(), n),
         ];
         for (name, got, want) in lengths {
             if got != want {
@@ -352,6 +339,7 @@ impl VecEnv for PendulumVecEnv {
                 ));
             }
         }
+        s.buffers.check("pendulum", n, OBS_DIM, CRITIC_OBS_DIM)?;
         if let Some(e) = s
             .elapsed
             .iter()
@@ -371,11 +359,7 @@ impl VecEnv for PendulumVecEnv {
         self.episode_steps = s.episode_steps;
         self.episode_reward = f64_from_bits(&s.episode_reward_bits);
         self.rng = s.rng;
-        self.buffers.obs = f32_from_bits(&s.obs_bits);
-        self.buffers.critic_obs = f32_from_bits(&s.critic_obs_bits);
-        self.buffers.rewards = f32_from_bits(&s.rewards_bits);
-        self.buffers.terminated = s.terminated;
-        self.buffers.truncated = s.truncated;
+        s.buffers.restore(&mut self.buffers);
         self.pending_sum = f64::from_bits(s.pending_sum_bits);
         self.pending_count = s.pending_count;
         Ok(())
@@ -397,11 +381,7 @@ struct SavedState {
     episode_steps: Vec<u32>,
     episode_reward_bits: Vec<u64>,
     rng: ChaCha8Rng,
-    obs_bits: Vec<u32>,
-    critic_obs_bits: Vec<u32>,
-    rewards_bits: Vec<u32>,
-    terminated: Vec<u8>,
-    truncated: Vec<u8>,
+    buffers: SavedStepBuffers,
     pending_sum_bits: u64,
     pending_count: u64,
 }
@@ -412,14 +392,6 @@ fn f64_bits(v: &[f64]) -> Vec<u64> {
 
 fn f64_from_bits(v: &[u64]) -> Vec<f64> {
     v.iter().map(|&b| f64::from_bits(b)).collect()
-}
-
-fn f32_bits(v: &[f32]) -> Vec<u32> {
-    v.iter().map(|x| x.to_bits()).collect()
-}
-
-fn f32_from_bits(v: &[u32]) -> Vec<f32> {
-    v.iter().map(|&b| f32::from_bits(b)).collect()
 }
 
 #[cfg(test)]
