@@ -97,7 +97,7 @@ pub struct EvalMetrics {
 }
 
 /// The checkpoint to evaluate and the run directory it belongs to, if any.
-fn resolve(target: &Path) -> Result<(PathBuf, Option<PathBuf>)> {
+pub(crate) fn resolve(target: &Path) -> Result<(PathBuf, Option<PathBuf>)> {
     if target.is_dir() {
         let (newest, refused) = newest_readable_checkpoint(target);
         for e in refused {
@@ -128,7 +128,7 @@ fn mean(xs: impl Iterator<Item = f64>) -> f64 {
 }
 
 /// The config a checkpoint was trained with: its own copy in the header.
-fn checkpoint_config(path: &Path) -> Result<TrainConfig> {
+pub(crate) fn checkpoint_config(path: &Path) -> Result<TrainConfig> {
     let text = checkpoint::read_config(path)?;
     TrainConfig::from_toml(
         &text,

@@ -6,6 +6,7 @@ pub mod bench;
 pub mod config;
 pub mod console;
 pub mod eval;
+pub mod export;
 pub mod interrupt;
 pub mod metrics;
 pub mod report;

@@ -6,7 +6,7 @@
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
-use randpol::{bench, eval, group_thousands, report, sweep, train};
+use randpol::{bench, eval, export, group_thousands, report, sweep, train};
 
 #[derive(Parser)]
 #[command(
@@ -26,6 +26,8 @@ enum Command {
     /// Evaluate the deterministic policy of a run (or checkpoint) on the fixed
     /// protocol; prints Table I's metrics and writes eval.json.
     Eval(eval::EvalArgs),
+    /// Write the deterministic policy as ONNX (and, for the Go2, its deploy file).
+    Export(export::ExportArgs),
     /// Print trainable and total parameter counts of a preset or config.
     Params(train::ConfigSource),
     /// Tables I and II (mean ± std across seeds) and learning-curve figures over run directories.
@@ -45,6 +47,7 @@ fn main() {
     let result: Result<i32> = match cli.command {
         Command::Train(args) => train::run(args).map(train::Outcome::exit_code),
         Command::Eval(args) => eval::run(args).map(|_| 0),
+        Command::Export(args) => export::run(args).map(|_| 0),
         Command::Params(source) => params(&source).map(|()| 0),
         Command::Report(args) => report::run(args).map(|()| 0),
         Command::Sweep(args) => sweep::run(args),

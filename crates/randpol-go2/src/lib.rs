@@ -15,6 +15,7 @@
 // throughput against the physics floor).
 pub mod bench;
 pub mod config;
+pub mod deploy;
 pub mod env;
 pub mod model;
 pub mod rewards;

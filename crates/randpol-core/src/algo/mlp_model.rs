@@ -94,6 +94,10 @@ impl ActorCritic for MlpActorCritic {
     fn frozen_mut(&mut self) -> &mut [f32] {
         &mut []
     }
+    fn policy_layers(&self) -> Vec<crate::nn::DenseLayer<'_>> {
+        self.actor.dense_layers(&self.params)
+    }
+
     fn needs_stored_observations(&self) -> bool {
         true
     }

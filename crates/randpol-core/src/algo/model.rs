@@ -100,6 +100,10 @@ pub trait ActorCritic: Send {
         (0..0, 0.0)
     }
 
+    /// The policy mean as a chain of dense layers over normalized
+    /// observations (for export to ONNX).
+    fn policy_layers(&self) -> Vec<crate::nn::DenseLayer<'_>>;
+
     /// Whether the rollout storage must keep observations (PPO re-runs the
     /// networks on them; RANDPOL keeps features instead).
     fn needs_stored_observations(&self) -> bool;

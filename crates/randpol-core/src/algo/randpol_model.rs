@@ -230,6 +230,19 @@ impl ActorCritic for RandomFeatureActorCritic {
     fn frozen_mut(&mut self) -> &mut [f32] {
         &mut self.frozen
     }
+    fn policy_layers(&self) -> Vec<crate::nn::DenseLayer<'_>> {
+        let (a, fa) = (self.shape.action_dim, self.actor_features.dim());
+        let mut layers = self.actor_features.net.dense_layers(&self.frozen);
+        layers.push(crate::nn::DenseLayer {
+            weight: &self.params[self.actor_w..self.actor_w + a * fa],
+            bias: &self.params[self.actor_b..self.actor_b + a],
+            in_dim: fa,
+            out_dim: a,
+            activation: None,
+        });
+        layers
+    }
+
     fn needs_stored_observations(&self) -> bool {
         false
     }

@@ -59,6 +59,17 @@ fn transposed_weight_grad(in_dim: usize, out_dim: usize) -> bool {
     in_dim < out_dim
 }
 
+/// One layer `y = act(x W^T + b)` of a network as export sees it.
+#[derive(Debug, Clone, Copy)]
+pub struct DenseLayer<'a> {
+    /// `[out_dim, in_dim]`, row-major (PyTorch's `Linear.weight`).
+    pub weight: &'a [f32],
+    pub bias: &'a [f32],
+    pub in_dim: usize,
+    pub out_dim: usize,
+    pub activation: Option<Activation>,
+}
+
 /// Per-layer outputs kept for the backward pass, sized for a maximum batch.
 #[derive(Debug, Default, Clone)]
 pub struct MlpWorkspace {
@@ -143,6 +154,22 @@ impl Mlp {
             v.in_dim,
             v.out_dim,
         )
+    }
+
+    /// The layers as plain dense layers over `params`, for export.
+    pub fn dense_layers<'a>(&self, params: &'a [f32]) -> Vec<DenseLayer<'a>> {
+        (0..self.layers.len())
+            .map(|l| {
+                let (w, b, in_dim, out_dim) = self.layer_ranges(l);
+                DenseLayer {
+                    weight: &params[w],
+                    bias: &params[b],
+                    in_dim,
+                    out_dim,
+                    activation: self.activated(l).then_some(self.activation),
+                }
+            })
+            .collect()
     }
 
     /// The span of the parameter buffer this MLP's tensors occupy.

@@ -12,7 +12,7 @@ pub mod gaussian;
 pub mod mlp;
 
 pub use gaussian::DiagGaussian;
-pub use mlp::{Mlp, MlpWorkspace};
+pub use mlp::{DenseLayer, Mlp, MlpWorkspace};
 
 use rand::Rng;
 use serde::{Deserialize, Serialize};

@@ -1,0 +1,84 @@
+//! `randpol export RUN_DIR|CHECKPOINT`: the deterministic policy as ONNX
+//! (`policy.onnx`: input `obs` [1, obs_dim], output `actions` [1, action_dim],
+//! the observation normalizer folded in) and, for the Go2, the deploy file
+//! a robot runtime needs (`deploy.toml`), both written atomically into
+//! `RUN_DIR/exported/` unless `--out` says otherwise.
+
+use anyhow::{Context, Result};
+use clap::Args;
+use randpol_core::checkpoint;
+use std::path::PathBuf;
+
+use crate::eval::{checkpoint_config, resolve};
+use crate::tasks::TaskConfig;
+
+#[derive(Args, Debug, Clone)]
+pub struct ExportArgs {
+    /// A run directory (its newest complete checkpoint) or a checkpoint file.
+    pub target: PathBuf,
+    /// Output folder (default: `exported/` in the run directory).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// What was written.
+#[derive(Debug, Clone)]
+pub struct Exported {
+    pub checkpoint: PathBuf,
+    pub onnx: PathBuf,
+    pub deploy: Option<PathBuf>,
+}
+
+pub fn run(args: ExportArgs) -> Result<Exported> {
+    let (ckpt, run_dir) = resolve(&args.target)?;
+    let cfg = checkpoint_config(&ckpt)?;
+    let spec = cfg.task.spec();
+    let policy = checkpoint::load_policy(
+        &ckpt,
+        &cfg.algorithm,
+        &cfg.model,
+        spec.obs_dim,
+        cfg.critic_in_dim(),
+        spec.action_dim,
+        1,
+    )?;
+    let out = args.out.clone().unwrap_or_else(|| {
+        run_dir
+            .unwrap_or_else(|| ckpt.parent().map(PathBuf::from).unwrap_or_default())
+            .join("exported")
+    });
+    std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
+    let producer = format!("randpol {}", env!("CARGO_PKG_VERSION"));
+    let onnx = out.join("policy.onnx");
+    checkpoint::write_atomic(&onnx, &randpol_export::policy_to_onnx(&policy, &producer))
+        .with_context(|| format!("cannot write {}", onnx.display()))?;
+    println!(
+        "wrote {} (iteration {}, {:?}, obs [1, {}] -> actions [1, {}])",
+        onnx.display(),
+        policy.iteration,
+        cfg.algorithm.kind,
+        spec.obs_dim,
+        spec.action_dim
+    );
+    let deploy = match &cfg.task {
+        TaskConfig::Go2(task) => {
+            let d = randpol_go2::deploy::deploy_config(task);
+            let text = format!(
+                "# Deploy file of {} (written by {producer}).\n{}",
+                ckpt.display(),
+                toml::to_string(&d)?
+            );
+            let path = out.join("deploy.toml");
+            checkpoint::write_atomic(&path, text.as_bytes())
+                .with_context(|| format!("cannot write {}", path.display()))?;
+            println!("wrote {}", path.display());
+            Some(path)
+        }
+        _ => None,
+    };
+    Ok(Exported {
+        checkpoint: ckpt,
+        onnx,
+        deploy,
+    })
+}
