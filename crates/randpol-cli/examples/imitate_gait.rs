@@ -14,16 +14,14 @@
 
 use anyhow::{Context, Result, bail};
 use randpol::config::TrainConfig;
-use randpol::eval::{EVAL_VX, EVAL_WZ};
+use randpol::eval::{first_episodes, go2_grid_env};
 use randpol::tasks::TaskConfig;
 use randpol_core::algo::ActorCritic;
 use randpol_core::algo::model::ModelShape;
 use randpol_core::algo::randpol_model::RandomFeatureActorCritic;
 use randpol_core::algo::ridge::ridge_readout;
 use randpol_core::checkpoint;
-use randpol_core::env::VecEnv;
 use randpol_core::normalizer::EmpiricalNormalizer;
-use randpol_go2::Go2VecEnv;
 use std::path::PathBuf;
 
 const ENVS: usize = 250;
@@ -63,53 +61,16 @@ impl Features {
     }
 }
 
-/// The grid env of `randpol eval`, with randomization as trained.
-fn grid_env(task: &randpol_go2::Go2TaskConfig, seed: u64) -> Result<Go2VecEnv> {
-    let mut t = task.clone();
-    t.num_envs = ENVS;
-    let c = &mut t.commands;
-    c.curriculum = false;
-    c.lin_vel_x_init = c.lin_vel_x_limit;
-    c.ang_vel_z_init = c.ang_vel_z_limit;
-    c.standing_fraction = 0.0;
-    c.resampling_time_s = t.episode_length_s + 1.0;
-    let mut env = Go2VecEnv::new(&t).map_err(|e| anyhow::anyhow!("{e}"))?;
-    env.reset(seed, false);
-    let grid: Vec<[f64; 3]> = EVAL_VX
-        .iter()
-        .flat_map(|&vx| EVAL_WZ.iter().map(move |&wz| [vx, 0.0, wz]))
-        .collect();
-    for i in 0..ENVS {
-        env.set_command(i, grid[i % grid.len()]);
-    }
-    env.refresh_observations();
-    Ok(env)
-}
-
-/// Runs `act` for one episode per env; returns (mean |v_xy error|, falls, mean length).
+/// Runs `act` for one episode per env of the eval grid; returns (mean
+/// |v_xy error|, falls, mean length).
 fn run_policy(
-    env: &mut Go2VecEnv,
-    mut act: impl FnMut(&[f32], &mut [f32]),
-    mut record: impl FnMut(&[f32], &[f32]),
-) -> (f64, f64, f64) {
-    let mut actions = vec![0.0f32; ENVS * ACT];
-    let mut done: Vec<Option<randpol_go2::env::EpisodeSummary>> = vec![None; ENVS];
-    for _ in 0..env.spec().max_episode_steps {
-        let obs = env.buffers().obs.clone();
-        act(&obs, &mut actions);
-        record(&obs, &actions);
-        env.step(&actions);
-        let b = env.buffers();
-        for (i, d) in done.iter_mut().enumerate() {
-            if d.is_none() && (b.terminated[i] != 0 || b.truncated[i] != 0) {
-                *d = Some(*env.last_episode(i));
-            }
-        }
-        if done.iter().all(Option::is_some) {
-            break;
-        }
-    }
-    let eps: Vec<_> = done.into_iter().flatten().collect();
+    task: &randpol_go2::Go2TaskConfig,
+    seed: u64,
+    act: impl FnMut(&[f32], &mut [f32]),
+) -> Result<(f64, f64, f64)> {
+    // Randomization as trained.
+    let mut env = go2_grid_env(task, ENVS, seed, false)?;
+    let eps = first_episodes(&mut env, act)?;
     let n = eps.len() as f64;
     let err = eps.iter().map(|e| e.error_vel_xy).sum::<f64>() / n;
     let falls = eps
@@ -118,7 +79,7 @@ fn run_policy(
         .count() as f64
         / n;
     let len = eps.iter().map(|e| e.length as f64).sum::<f64>() / n;
-    (err, falls, len)
+    Ok((err, falls, len))
 }
 
 fn main() -> Result<()> {
@@ -154,15 +115,11 @@ fn main() -> Result<()> {
 
     let mut obs_log = Vec::new();
     let mut act_log = Vec::new();
-    let mut env = grid_env(task, 7)?;
-    let (err, falls, len) = run_policy(
-        &mut env,
-        |o, a| teacher.mean_actions(o, ENVS, a),
-        |o, a| {
-            obs_log.extend_from_slice(o);
-            act_log.extend_from_slice(a);
-        },
-    );
+    let (err, falls, len) = run_policy(task, 7, |o, a| {
+        teacher.mean_actions(o, ENVS, a);
+        obs_log.extend_from_slice(o);
+        act_log.extend_from_slice(a);
+    })?;
     let s = act_log.len() / ACT;
     println!(
         "teacher (PPO, {}): xy error {err:.3} m/s, falls {:.1}%, length {len:.0}; {s} samples",
@@ -237,25 +194,19 @@ fn main() -> Result<()> {
             }
         }
         let r2 = 1.0 - ss_res / ss_tot;
-        let mut env = grid_env(task, 8)?;
         let mut xn = vec![0.0f32; ENVS * OBS];
         let mut phi_step = Vec::new();
-        let (err, falls, len) = run_policy(
-            &mut env,
-            |o, a| {
-                norm.normalize(o, &mut xn);
-                feat.compute(&xn, ENVS, &mut phi_step);
-                for i in 0..ENVS {
-                    for j in 0..ACT {
-                        let w = &readout[j * (f + 1)..(j + 1) * (f + 1)];
-                        let p = &phi_step[i * f..(i + 1) * f];
-                        a[i * ACT + j] =
-                            w[f] + w[..f].iter().zip(p).map(|(a, b)| a * b).sum::<f32>();
-                    }
+        let (err, falls, len) = run_policy(task, 8, |o, a| {
+            norm.normalize(o, &mut xn);
+            feat.compute(&xn, ENVS, &mut phi_step);
+            for i in 0..ENVS {
+                for j in 0..ACT {
+                    let w = &readout[j * (f + 1)..(j + 1) * (f + 1)];
+                    let p = &phi_step[i * f..(i + 1) * f];
+                    a[i * ACT + j] = w[f] + w[..f].iter().zip(p).map(|(a, b)| a * b).sum::<f32>();
                 }
-            },
-            |_, _| {},
-        );
+            }
+        })?;
         println!(
             "| {} | {r2:.3} | {err:.3} | {:.1}% | {len:.0} |",
             feat.name,

@@ -127,8 +127,23 @@ fn mean(xs: impl Iterator<Item = f64>) -> f64 {
     if n == 0 { f64::NAN } else { s / n as f64 }
 }
 
+/// The deterministic policy of checkpoint `ckpt` (trained with `cfg`), for
+/// `batch` rows at a time.
+pub fn checkpoint_policy(ckpt: &Path, cfg: &TrainConfig, batch: usize) -> Result<InferencePolicy> {
+    let spec = cfg.task.spec();
+    Ok(checkpoint::load_policy(
+        ckpt,
+        &cfg.algorithm,
+        &cfg.model,
+        spec.obs_dim,
+        cfg.critic_in_dim(),
+        spec.action_dim,
+        batch,
+    )?)
+}
+
 /// The config a checkpoint was trained with: its own copy in the header.
-pub(crate) fn checkpoint_config(path: &Path) -> Result<TrainConfig> {
+pub fn checkpoint_config(path: &Path) -> Result<TrainConfig> {
     let text = checkpoint::read_config(path)?;
     TrainConfig::from_toml(
         &text,
@@ -143,16 +158,7 @@ pub fn run(args: EvalArgs) -> Result<EvalResult> {
     }
     let (ckpt, run_dir) = resolve(&args.target)?;
     let cfg = checkpoint_config(&ckpt)?;
-    let spec = cfg.task.spec();
-    let mut policy = checkpoint::load_policy(
-        &ckpt,
-        &cfg.algorithm,
-        &cfg.model,
-        spec.obs_dim,
-        cfg.critic_in_dim(),
-        spec.action_dim,
-        args.episodes,
-    )?;
+    let mut policy = checkpoint_policy(&ckpt, &cfg, args.episodes)?;
     let metrics = match &cfg.task {
         TaskConfig::Go2(task) => eval_go2(task, &mut policy, &args)?,
         other => eval_generic(other, &mut policy, &args)?,
@@ -180,12 +186,22 @@ pub fn run(args: EvalArgs) -> Result<EvalResult> {
     Ok(result)
 }
 
-fn eval_go2(
+/// The 25 commands `[vx, 0, wz]`, vx-major.
+pub fn eval_grid() -> Vec<[f64; 3]> {
+    EVAL_VX
+        .iter()
+        .flat_map(|&vx| EVAL_WZ.iter().map(move |&wz| [vx, 0.0, wz]))
+        .collect()
+}
+
+/// The evaluation grid, one command per env for its whole episode: env `i`
+/// holds command `i % 25`, no resampling, no standing envs, no curriculum.
+pub fn go2_grid_env(
     task: &randpol_go2::Go2TaskConfig,
-    policy: &mut InferencePolicy,
-    args: &EvalArgs,
-) -> Result<EvalMetrics> {
-    let n = args.episodes;
+    n: usize,
+    seed: u64,
+    no_randomization: bool,
+) -> Result<Go2VecEnv> {
     let mut t = task.clone();
     t.num_envs = n;
     let c = &mut t.commands;
@@ -195,26 +211,33 @@ fn eval_go2(
     c.standing_fraction = 0.0;
     // Longer than an episode: one command per episode.
     c.resampling_time_s = t.episode_length_s + 1.0;
-    if args.no_randomization {
+    if no_randomization {
         t.randomization.switch_off();
         t.observation_noise = false;
     }
     let mut env = Go2VecEnv::new(&t).map_err(|e| anyhow::anyhow!("Go2 task: {e}"))?;
-    env.reset(args.seed, false);
-    let grid: Vec<[f64; 3]> = EVAL_VX
-        .iter()
-        .flat_map(|&vx| EVAL_WZ.iter().map(move |&wz| [vx, 0.0, wz]))
-        .collect();
+    env.reset(seed, false);
+    let grid = eval_grid();
     for i in 0..n {
         env.set_command(i, grid[i % grid.len()]);
     }
     env.refresh_observations();
+    Ok(env)
+}
+
+/// Runs every env of `env` for one episode, `act(obs, actions)` choosing
+/// the actions each step; returns each env's first episode.
+pub fn first_episodes(
+    env: &mut Go2VecEnv,
+    mut act: impl FnMut(&[f32], &mut [f32]),
+) -> Result<Vec<randpol_go2::env::EpisodeSummary>> {
+    let n = env.spec().num_envs;
     let a = env.spec().action_dim;
     let mut actions = vec![0.0f32; n * a];
     let mut finished: Vec<Option<randpol_go2::env::EpisodeSummary>> = vec![None; n];
     let max_steps = env.spec().max_episode_steps;
     for _ in 0..max_steps {
-        policy.mean_actions(&env.buffers().obs, n, &mut actions);
+        act(&env.buffers().obs, &mut actions);
         env.step(&actions);
         let b = env.buffers();
         for (i, f) in finished.iter_mut().enumerate() {
@@ -226,10 +249,23 @@ fn eval_go2(
             break;
         }
     }
-    let eps: Vec<_> = finished
+    finished
         .into_iter()
         .map(|f| f.context("an evaluation episode did not end by its time-out"))
-        .collect::<Result<_>>()?;
+        .collect()
+}
+
+fn eval_go2(
+    task: &randpol_go2::Go2TaskConfig,
+    policy: &mut InferencePolicy,
+    args: &EvalArgs,
+) -> Result<EvalMetrics> {
+    let n = args.episodes;
+    let mut env = go2_grid_env(task, n, args.seed, args.no_randomization)?;
+    let eps = first_episodes(&mut env, |obs, actions| {
+        policy.mean_actions(obs, n, actions)
+    })?;
+    let grid = eval_grid();
     let fell = |e: &randpol_go2::env::EpisodeSummary| e.causes[1] || e.causes[2] || e.causes[3];
     let term =
         |e: &randpol_go2::env::EpisodeSummary, name: &str| e.reward_term(name).unwrap_or(f64::NAN);

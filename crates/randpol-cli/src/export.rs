@@ -9,7 +9,7 @@ use clap::Args;
 use randpol_core::checkpoint;
 use std::path::PathBuf;
 
-use crate::eval::{checkpoint_config, resolve};
+use crate::eval::{checkpoint_config, checkpoint_policy, resolve};
 use crate::tasks::TaskConfig;
 
 #[derive(Args, Debug, Clone)]
@@ -33,15 +33,7 @@ pub fn run(args: ExportArgs) -> Result<Exported> {
     let (ckpt, run_dir) = resolve(&args.target)?;
     let cfg = checkpoint_config(&ckpt)?;
     let spec = cfg.task.spec();
-    let policy = checkpoint::load_policy(
-        &ckpt,
-        &cfg.algorithm,
-        &cfg.model,
-        spec.obs_dim,
-        cfg.critic_in_dim(),
-        spec.action_dim,
-        1,
-    )?;
+    let policy = checkpoint_policy(&ckpt, &cfg, 1)?;
     let out = args.out.clone().unwrap_or_else(|| {
         run_dir
             .unwrap_or_else(|| ckpt.parent().map(PathBuf::from).unwrap_or_default())
