@@ -21,17 +21,23 @@ use randpol_core::algo::model::ModelShape;
 use randpol_core::algo::randpol_model::RandomFeatureActorCritic;
 use randpol_core::algo::ridge::ridge_readout;
 use randpol_core::checkpoint;
+use randpol_core::nn::MlpWorkspace;
 use randpol_core::normalizer::EmpiricalNormalizer;
 use std::path::PathBuf;
 
 const ENVS: usize = 250;
 const OBS: usize = 45;
 const ACT: usize = 12;
+/// Rows per forward pass of the feature map.
+const CHUNK: usize = 4096;
 
 /// A feature map from normalized observations, or none (the observation itself).
 struct Features {
     name: String,
     model: Option<RandomFeatureActorCritic>,
+    /// The forward pass's buffers, made once: the cloned policy calls
+    /// `compute` every step.
+    ws: MlpWorkspace,
 }
 
 impl Features {
@@ -44,15 +50,15 @@ impl Features {
         match &mut self.model {
             None => out.extend_from_slice(&x[..n * OBS]),
             Some(m) => {
-                let mut ws = m.actor_features.net.workspace(4096);
+                let ws = &mut self.ws;
                 let f = m.actor_features.dim();
-                for lo in (0..n).step_by(4096) {
-                    let rows = (n - lo).min(4096);
+                for lo in (0..n).step_by(CHUNK) {
+                    let rows = (n - lo).min(CHUNK);
                     m.actor_features.net.forward(
                         m.frozen(),
                         &x[lo * OBS..(lo + rows) * OBS],
                         rows,
-                        &mut ws,
+                        ws,
                     );
                     out.extend_from_slice(&ws.outs.last().unwrap()[..rows * f]);
                 }
@@ -137,6 +143,7 @@ fn main() -> Result<()> {
     let mut constructions = vec![Features {
         name: "normalized observation (linear policy)".into(),
         model: None,
+        ws: MlpWorkspace::default(),
     }];
     for &scale in &scales {
         let mut m = cfg_model(scale);
@@ -149,9 +156,11 @@ fn main() -> Result<()> {
             act_batch: ENVS,
             minibatch: 1,
         };
+        let model = RandomFeatureActorCritic::new(&m, shape, 1);
         constructions.push(Features {
             name: format!("RANDPOL features 45-500-400 ELU, init scale {scale}"),
-            model: Some(RandomFeatureActorCritic::new(&m, shape, 1)),
+            ws: model.actor_features.net.workspace(CHUNK),
+            model: Some(model),
         });
     }
 

@@ -272,7 +272,10 @@ impl AlgorithmConfig {
                 && self.natural_learning_rate <= NATURAL_LR_RANGE.1,
             &k("natural_learning_rate"),
             self.natural_learning_rate,
-            "a number in [1e-4, 1]",
+            &format!(
+                "a number in [{:e}, {}]",
+                NATURAL_LR_RANGE.0, NATURAL_LR_RANGE.1
+            ),
         )?;
         check(
             !(self.kind == AlgorithmKind::Ppo && self.actor_step == ActorStep::Natural),

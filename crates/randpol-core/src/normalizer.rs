@@ -72,15 +72,21 @@ impl EmpiricalNormalizer {
         self.cache = None;
     }
 
+    /// The f32 `(mean, 1 / (std + eps))` that [`normalize`](Self::normalize)
+    /// applies; an export folds exactly these into its graph.
+    pub fn f32_mean_and_inv_std(&self) -> (Vec<f32>, Vec<f32>) {
+        let mean = self.mean.iter().map(|&m| m as f32).collect();
+        let inv = self
+            .var
+            .iter()
+            .map(|&v| (1.0 / (v.sqrt() + self.eps)) as f32)
+            .collect();
+        (mean, inv)
+    }
+
     fn cache(&mut self) -> &(Vec<f32>, Vec<f32>) {
         if self.cache.is_none() {
-            let mean = self.mean.iter().map(|&m| m as f32).collect();
-            let inv = self
-                .var
-                .iter()
-                .map(|&v| (1.0 / (v.sqrt() + self.eps)) as f32)
-                .collect();
-            self.cache = Some((mean, inv));
+            self.cache = Some(self.f32_mean_and_inv_std());
         }
         self.cache.as_ref().unwrap()
     }

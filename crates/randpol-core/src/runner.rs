@@ -314,6 +314,11 @@ impl OnPolicyRunner {
         let gamma = self.algo_cfg.gamma as f32;
         let rho = self.algo_cfg.exploration_correlation as f32;
         self.model.effective_std(&mut self.std);
+        if rho > 0.0 && self.exploration_noise.is_empty() {
+            self.exploration_noise = (0..n * a)
+                .map(|_| self.action_rng.sample(StandardNormal))
+                .collect();
+        }
         for t in 0..self.storage.num_steps {
             self.model.act(
                 &self.obs_n,
@@ -325,11 +330,6 @@ impl OnPolicyRunner {
             );
             let base = t * n;
             if rho > 0.0 {
-                if self.exploration_noise.is_empty() {
-                    self.exploration_noise = (0..n * a)
-                        .map(|_| self.action_rng.sample(StandardNormal))
-                        .collect();
-                }
                 for e in 0..n {
                     self.storage.log_probs[base + e] = DiagGaussian::sample_correlated(
                         &mut self.action_rng,

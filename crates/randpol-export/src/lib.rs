@@ -27,15 +27,7 @@ const FLOAT: u64 = 1;
 /// The ONNX bytes of `policy`'s deterministic action.
 pub fn policy_to_onnx(policy: &InferencePolicy, producer: &str) -> Vec<u8> {
     let layers = policy.model().policy_layers();
-    let normalizer = policy.normalizer().map(|n| {
-        let inv: Vec<f32> = n
-            .var
-            .iter()
-            .map(|&v| (1.0 / (v.sqrt() + n.eps)) as f32)
-            .collect();
-        let mean: Vec<f32> = n.mean.iter().map(|&m| m as f32).collect();
-        (mean, inv)
-    });
+    let normalizer = policy.normalizer().map(|n| n.f32_mean_and_inv_std());
     dense_chain_to_onnx(
         policy.obs_dim(),
         normalizer

@@ -94,9 +94,10 @@ pub trait ActorCritic: Send {
     }
 
     /// Turns the actor readout's gradient in the gradient buffer into its
-    /// natural gradient; returns the range of the buffer it covers and
-    /// `g . F^-1 g` (the step's KL per squared step size, times 2).
-    fn natural_actor_gradient(&mut self) -> (Range<usize>, f64) {
+    /// natural gradient under the policy std `std`; returns the range of the
+    /// buffer it covers and `g . F^-1 g` (the step's KL per squared step
+    /// size, times 2).
+    fn natural_actor_gradient(&mut self, _std: &[f32]) -> (Range<usize>, f64) {
         (0..0, 0.0)
     }
 

@@ -409,13 +409,11 @@ impl ActorCritic for RandomFeatureActorCritic {
             .prepare(&self.kept_actor, st.num_samples(), fa, damping)
     }
 
-    fn natural_actor_gradient(&mut self) -> (std::ops::Range<usize>, f64) {
+    fn natural_actor_gradient(&mut self, std: &[f32]) -> (std::ops::Range<usize>, f64) {
         let a = self.shape.action_dim;
-        let mut std = vec![0.0f32; a];
-        self.effective_std(&mut std);
         let (aw, ab) = (self.actor_w, self.actor_b);
         let (w, b) = self.grads[aw..ab + a].split_at_mut(ab - aw);
-        let quad = self.natural.apply(w, b, &std);
+        let quad = self.natural.apply(w, b, std);
         (aw..ab + a, quad)
     }
 

@@ -168,7 +168,8 @@ impl PpoUpdate {
                         cfg.desired_kl,
                         NATURAL_LR_RANGE,
                     );
-                    let (readout, quad) = model.natural_actor_gradient();
+                    // `std` holds this minibatch's std (set above, before any step).
+                    let (readout, quad) = model.natural_actor_gradient(&std);
                     let mut lr = self.natural_learning_rate;
                     if quad > 0.0 {
                         lr = lr.min((2.0 * cfg.desired_kl / quad).sqrt());
