@@ -176,7 +176,8 @@ impl TrainConfig {
 
     pub fn validate(&self) -> Result<()> {
         self.algorithm.validate("algorithm")?;
-        self.model.validate("model", self.algorithm.kind)?;
+        self.model
+            .validate("model", self.algorithm.kind, self.algorithm.critic_fit)?;
         if self.runner.max_iterations == 0 {
             bail!("config key `runner.max_iterations` = 0: an integer >= 1");
         }

@@ -67,6 +67,20 @@ fn a_bad_set_fails_before_anything_runs_naming_the_key() {
         !ok && err.contains("algorithm.actor_step") && err.contains("randpol"),
         "{err}"
     );
+    // A closed-form critic fit asked of a trained critic.
+    let (ok, _, err) = randpol(&[
+        "train",
+        "--preset",
+        "pendulum-randpol",
+        "--set",
+        "model.randpol_critic=\"mlp\"",
+        "--set",
+        "algorithm.critic_fit=\"ridge\"",
+    ]);
+    assert!(
+        !ok && err.contains("model.randpol_critic") && err.contains("random_features"),
+        "{err}"
+    );
 }
 
 #[test]

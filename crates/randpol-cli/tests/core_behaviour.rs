@@ -131,6 +131,7 @@ fn n_iterations_plus_resume_plus_n_equals_2n_straight() {
     resume_matches("pendulum-ppo", &[]);
     resume_matches("pendulum-randpol", &[]);
     resume_matches("pendulum-randpol", &["algorithm.actor_step=\"natural\""]);
+    resume_matches("pendulum-randpol", &["model.randpol_critic=\"mlp\""]);
     resume_matches("pendulum-ppo", &["algorithm.exploration_correlation=0.9"]);
 }
 

@@ -41,6 +41,18 @@ pub enum ActorStep {
     Natural,
 }
 
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum RandpolCritic {
+    /// Frozen random hidden layers under a trained linear readout (the paper).
+    #[default]
+    RandomFeatures,
+    /// A fully trained MLP of the `critic_hidden` widths (the actor stays
+    /// RANDPOL's): separates what the actor's search finds from what the
+    /// random-feature critic can represent.
+    Mlp,
+}
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum CriticObs {
@@ -138,6 +150,8 @@ pub struct ModelConfig {
     /// A value function of the tracking rewards depends on products such as
     /// command x velocity, which near-linear features barely express.
     pub critic_feature_init_scale: Option<f64>,
+    /// RANDPOL: the critic's construction.
+    pub randpol_critic: RandpolCritic,
 }
 
 impl Default for ModelConfig {
@@ -150,6 +164,7 @@ impl Default for ModelConfig {
             critic_obs: CriticObs::Privileged,
             feature_init_scale: 1.0,
             critic_feature_init_scale: None,
+            randpol_critic: RandpolCritic::RandomFeatures,
         }
     }
 }
@@ -294,7 +309,12 @@ impl AlgorithmConfig {
 }
 
 impl ModelConfig {
-    pub fn validate(&self, prefix: &str, kind: AlgorithmKind) -> Result<(), ConfigError> {
+    pub fn validate(
+        &self,
+        prefix: &str,
+        kind: AlgorithmKind,
+        critic_fit: CriticFit,
+    ) -> Result<(), ConfigError> {
         let k = |name: &str| format!("{prefix}.{name}");
         let min = if kind == AlgorithmKind::Randpol { 1 } else { 0 };
         check(
@@ -324,6 +344,12 @@ impl ModelConfig {
         if let Some(s) = self.critic_feature_init_scale {
             check(s > 0.0, &k("critic_feature_init_scale"), s, "a number > 0")?;
         }
+        check(
+            !(self.randpol_critic == RandpolCritic::Mlp && critic_fit == CriticFit::Ridge),
+            &k("randpol_critic"),
+            "\"mlp\"",
+            "\"random_features\" with algorithm.critic_fit = \"ridge\" (the closed-form fit needs a fixed feature map)",
+        )?;
         Ok(())
     }
 }

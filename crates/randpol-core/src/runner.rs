@@ -193,7 +193,7 @@ impl OnPolicyRunner {
     ) -> Result<Self, String> {
         algo_cfg.validate("algorithm").map_err(|e| e.to_string())?;
         model_cfg
-            .validate("model", algo_cfg.kind)
+            .validate("model", algo_cfg.kind, algo_cfg.critic_fit)
             .map_err(|e| e.to_string())?;
         let spec = env.spec();
         let n = spec.num_envs;

@@ -170,6 +170,7 @@ pub fn gather_rows(src: &[f32], dim: usize, idx: &[u32], dst: &mut [f32]) {
 mod tests {
     use super::*;
     use crate::algo::loss::LossCoefs;
+    use crate::config::RandpolCritic;
     use crate::nn::DiagGaussian;
 
     const ENVS: usize = 8;
@@ -185,13 +186,22 @@ mod tests {
     /// A model and a filled rollout whose samples sit away from the loss's
     /// kinks (ratios and value changes inside the clip range).
     fn setup(kind: AlgorithmKind) -> (Box<dyn ActorCritic>, RolloutStorage, LossCoefs) {
+        setup_with(kind, RandpolCritic::RandomFeatures, STEPS)
+    }
+
+    fn setup_with(
+        kind: AlgorithmKind,
+        randpol_critic: RandpolCritic,
+        steps: usize,
+    ) -> (Box<dyn ActorCritic>, RolloutStorage, LossCoefs) {
         let cfg = ModelConfig {
             actor_hidden: vec![6],
             critic_hidden: vec![5],
             init_std: 0.8,
+            randpol_critic,
             ..Default::default()
         };
-        let n = ENVS * STEPS;
+        let n = ENVS * steps;
         let shape = ModelShape {
             obs_dim: OBS,
             critic_in_dim: CRITIC_IN,
@@ -203,7 +213,7 @@ mod tests {
         let mut model = build_model(kind, &cfg, shape, 3);
         let mut st = RolloutStorage::new(
             ENVS,
-            STEPS,
+            steps,
             OBS,
             CRITIC_IN,
             ACT,
@@ -212,7 +222,7 @@ mod tests {
         let mut std = vec![0.0f32; ACT];
         model.effective_std(&mut std);
         let (mut mu, mut v) = (vec![0.0f32; ENVS * ACT], vec![0.0f32; ENVS]);
-        for t in 0..STEPS {
+        for t in 0..steps {
             let obs: Vec<f32> = (0..ENVS * OBS).map(|i| pattern(i + 100 * t, 1.5)).collect();
             let cobs: Vec<f32> = (0..ENVS * CRITIC_IN)
                 .map(|i| pattern(i + 7 + 100 * t, 1.5))
@@ -257,7 +267,11 @@ mod tests {
     /// The whole minibatch gradient (loss, readout or MLP backward, std)
     /// against central differences of the model's own loss.
     fn check(kind: AlgorithmKind) {
-        let (mut model, st, c) = setup(kind);
+        check_model(setup(kind));
+    }
+
+    fn check_model((mut model, st, c): (Box<dyn ActorCritic>, RolloutStorage, LossCoefs)) {
+        let total = model.layout().total;
         let idx: Vec<u32> = (0..(ENVS * STEPS) as u32).rev().collect();
         model.minibatch_gradients(&st, &idx, &c);
         let (_, g) = model.params_and_grads();
@@ -274,7 +288,7 @@ mod tests {
             let fd = (lp - lm) / (2.0 * h as f64);
             assert!(
                 (fd - grads[i] as f64).abs() < 2e-3 * (1.0 + fd.abs()),
-                "{kind:?} param {i}: finite difference {fd}, backward {}",
+                "param {i} of {total}: finite difference {fd}, backward {}",
                 grads[i]
             );
         }
@@ -288,5 +302,42 @@ mod tests {
     #[test]
     fn ppo_model_gradients_match_finite_differences() {
         check(AlgorithmKind::Ppo);
+    }
+
+    #[test]
+    fn randpol_with_trained_critic_gradients_match_finite_differences() {
+        check_model(setup_with(
+            AlgorithmKind::Randpol,
+            RandpolCritic::Mlp,
+            STEPS,
+        ));
+    }
+
+    /// The loss is a sum over rows: a minibatch's gradient is the sum of its
+    /// halves' (with the same 1/batch), which checks how the fused chunks and
+    /// tasks hand a trained critic its rows back.
+    #[test]
+    fn trained_critic_gradient_over_many_chunks_is_the_sum_of_its_halves() {
+        let (mut model, st, c) = setup_with(AlgorithmKind::Randpol, RandpolCritic::Mlp, 200);
+        let idx: Vec<u32> = (0..(ENVS * 200) as u32).map(|i| (i * 7) % 1600).collect();
+        model.minibatch_gradients(&st, &idx, &c);
+        let whole = model.params_and_grads().1.to_vec();
+        let (lo, hi) = idx.split_at(700);
+        model.minibatch_gradients(&st, lo, &c);
+        let mut halves = model.params_and_grads().1.to_vec();
+        model.minibatch_gradients(&st, hi, &c);
+        for (h, g) in halves.iter_mut().zip(model.params_and_grads().1.iter()) {
+            *h += g;
+        }
+        let critic = model.critic_range();
+        assert!(critic.len() > 30, "the critic is an MLP");
+        for i in 0..whole.len() {
+            assert!(
+                (whole[i] - halves[i]).abs() <= 1e-4 * (1.0 + whole[i].abs()),
+                "param {i}: whole {} vs halves {}",
+                whole[i],
+                halves[i]
+            );
+        }
     }
 }

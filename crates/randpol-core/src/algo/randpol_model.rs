@@ -7,10 +7,13 @@
 //! once and do the readout forward, the loss gradient and the readout
 //! backward back to back, so each feature row is read from memory once per
 //! gradient step.
+//!
+//! `model.randpol_critic = "mlp"` swaps the critic for a fully trained MLP
+//! (the actor stays RANDPOL's): a diagnostic and an option beyond the paper.
 
 use super::loss::{LossCoefs, LossSums, chunk_loss_grads};
-use super::model::{ActorCritic, ModelShape};
-use crate::config::ModelConfig;
+use super::model::{ActorCritic, ModelShape, gather_rows};
+use crate::config::{ModelConfig, RandpolCritic};
 use crate::linalg::{Op, matmul};
 use crate::nn::{Mlp, MlpWorkspace, init_uniform_fan_in};
 use crate::params::ParamLayout;
@@ -43,10 +46,40 @@ struct TaskScratch {
     v: Vec<f32>,
     d_mu: Vec<f32>,
     d_v: Vec<f32>,
+    /// A trained critic's value-loss gradient for this task's rows (which
+    /// are contiguous in the minibatch), in row order.
+    d_v_rows: Vec<f32>,
     /// This task's partial gradient over the trainable buffer.
     grad: Vec<f32>,
     d_std: Vec<f64>,
     sums: LossSums,
+}
+
+/// RANDPOL's critic.
+enum Critic {
+    /// The paper's: frozen random features under a linear readout, the
+    /// features of every rollout sample kept.
+    Features {
+        features: RandomFeatures,
+        /// Offsets of the readout in `params`.
+        w: usize,
+        b: usize,
+        /// `[S, F]`.
+        kept: Vec<f32>,
+        act_ws: MlpWorkspace,
+    },
+    /// Trained end to end on the stored critic observations.
+    Trained(TrainedCritic),
+    /// Held only while a method has the critic out of `self`.
+    Placeholder,
+}
+
+struct TrainedCritic {
+    net: Mlp,
+    act_ws: MlpWorkspace,
+    mb_ws: MlpWorkspace,
+    mb_in: Vec<f32>,
+    d_v: Vec<f32>,
 }
 
 pub struct RandomFeatureActorCritic {
@@ -57,23 +90,20 @@ pub struct RandomFeatureActorCritic {
     grads: Vec<f32>,
     frozen: Vec<f32>,
     pub actor_features: RandomFeatures,
-    pub critic_features: RandomFeatures,
+    critic: Critic,
     /// Offsets in `params`.
     actor_w: usize,
     actor_b: usize,
-    critic_w: usize,
-    critic_b: usize,
     /// Features kept for every rollout sample, `[S, F]`.
     pub kept_actor: Vec<f32>,
-    pub kept_critic: Vec<f32>,
     act_actor_ws: MlpWorkspace,
-    act_critic_ws: MlpWorkspace,
     scratch: Vec<TaskScratch>,
     natural: super::natural::NaturalPreconditioner,
 }
 
 impl RandomFeatureActorCritic {
     pub fn new(cfg: &ModelConfig, shape: ModelShape, seed: u64) -> Self {
+        let trained_critic = cfg.randpol_critic == RandpolCritic::Mlp;
         let mut frozen_layout = ParamLayout::default();
         let mut adims = vec![shape.obs_dim];
         adims.extend(&cfg.actor_hidden);
@@ -86,53 +116,62 @@ impl RandomFeatureActorCritic {
             cfg.activation,
             true,
         );
-        let critic_net = Mlp::register(
-            &mut frozen_layout,
-            "critic_features",
-            &cdims,
-            cfg.activation,
-            true,
-        );
+        let critic_net = (!trained_critic).then(|| {
+            Mlp::register(
+                &mut frozen_layout,
+                "critic_features",
+                &cdims,
+                cfg.activation,
+                true,
+            )
+        });
         let mut frozen = vec![0.0f32; frozen_layout.total];
         let mut rng = stream(seed, Stream::FrozenFeatures);
         let critic_scale = cfg
             .critic_feature_init_scale
             .unwrap_or(cfg.feature_init_scale);
         for (net, scale) in [
-            (&actor_net, cfg.feature_init_scale),
-            (&critic_net, critic_scale),
+            (Some(&actor_net), cfg.feature_init_scale),
+            (critic_net.as_ref(), critic_scale),
         ] {
-            for l in 0..net.num_layers() {
-                let (wr, br, fan_in, _) = net.layer_ranges(l);
-                let (w, b) = frozen.split_at_mut(br.start);
-                init_uniform_fan_in(
-                    &mut rng,
-                    &mut w[wr],
-                    &mut b[..br.len()],
-                    fan_in,
-                    scale as f32,
-                );
-            }
+            let Some(net) = net else { continue };
+            init_layers(&mut rng, net, &mut frozen, scale as f32);
         }
         let fa = actor_net.out_dim();
-        let fc = critic_net.out_dim();
         let a = shape.action_dim;
 
         let mut layout = ParamLayout::default();
         let actor_w = layout.push("actor.readout.weight", &[a, fa]);
         let actor_b = layout.push("actor.readout.bias", &[a]);
         let std_off = layout.push("std", &[a]);
-        let critic_w = layout.push("critic.readout.weight", &[1, fc]);
-        let critic_b = layout.push("critic.readout.bias", &[1]);
+        let (critic_readout, trained_net) = match &critic_net {
+            Some(net) => {
+                let fc = net.out_dim();
+                let w = layout.push("critic.readout.weight", &[1, fc]);
+                let b = layout.push("critic.readout.bias", &[1]);
+                (Some((w, b, fc)), None)
+            }
+            None => {
+                cdims.push(1);
+                let net = Mlp::register(&mut layout, "critic", &cdims, cfg.activation, false);
+                (None, Some(net))
+            }
+        };
         let mut params = vec![0.0f32; layout.total];
         let mut rng = stream(seed, Stream::TrainableInit);
         {
             let (w, b) = params.split_at_mut(actor_b);
             init_uniform_fan_in(&mut rng, &mut w[actor_w..], &mut b[..a], fa, 1.0);
-            let (w, b) = params.split_at_mut(critic_b);
-            init_uniform_fan_in(&mut rng, &mut w[critic_w..], &mut b[..1], fc, 1.0);
+        }
+        if let Some((cw, cb, fc)) = critic_readout {
+            let (w, b) = params.split_at_mut(cb);
+            init_uniform_fan_in(&mut rng, &mut w[cw..], &mut b[..1], fc, 1.0);
+        }
+        if let Some(net) = &trained_net {
+            init_layers(&mut rng, net, &mut params, 1.0);
         }
         params[std_off..std_off + a].fill(cfg.init_std as f32);
+        let fc = critic_readout.map_or(0, |(_, _, fc)| fc);
         let scratch = (0..TASKS)
             .map(|_| TaskScratch {
                 phi_a: vec![0.0; CHUNK * fa],
@@ -141,19 +180,35 @@ impl RandomFeatureActorCritic {
                 v: vec![0.0; CHUNK],
                 d_mu: vec![0.0; CHUNK * a],
                 d_v: vec![0.0; CHUNK],
+                d_v_rows: Vec::with_capacity(shape.minibatch.div_ceil(TASKS) + CHUNK),
                 grad: vec![0.0; layout.total],
                 d_std: vec![0.0; a],
                 sums: LossSums::default(),
             })
             .collect();
+        let critic = match (critic_net, critic_readout, trained_net) {
+            (Some(net), Some((w, b, fc)), _) => Critic::Features {
+                act_ws: net.workspace(shape.act_batch),
+                kept: vec![0.0; shape.rollout_samples * fc],
+                features: RandomFeatures { net },
+                w,
+                b,
+            },
+            (_, _, Some(net)) => Critic::Trained(TrainedCritic {
+                act_ws: net.workspace(shape.act_batch),
+                mb_ws: net.workspace(shape.minibatch),
+                mb_in: vec![0.0; shape.minibatch * shape.critic_in_dim],
+                d_v: vec![0.0; shape.minibatch],
+                net,
+            }),
+            _ => unreachable!("a critic is either random features or trained"),
+        };
         Self {
             act_actor_ws: actor_net.workspace(shape.act_batch),
-            act_critic_ws: critic_net.workspace(shape.act_batch),
             kept_actor: vec![0.0; shape.rollout_samples * fa],
-            kept_critic: vec![0.0; shape.rollout_samples * fc],
             grads: vec![0.0; layout.total],
             actor_features: RandomFeatures { net: actor_net },
-            critic_features: RandomFeatures { net: critic_net },
+            critic,
             shape,
             layout,
             frozen_layout,
@@ -161,8 +216,6 @@ impl RandomFeatureActorCritic {
             frozen,
             actor_w,
             actor_b,
-            critic_w,
-            critic_b,
             scratch,
             natural: Default::default(),
         }
@@ -180,11 +233,17 @@ impl RandomFeatureActorCritic {
         );
     }
 
-    fn readout_critic(&self, phi: &[f32], n: usize, v: &mut [f32]) {
-        let fc = self.critic_features.dim();
+    /// Values of `n` rows of critic features under the readout at `w`, `b`.
+    fn readout_critic(
+        &self,
+        (w, b, fc): (usize, usize, usize),
+        phi: &[f32],
+        n: usize,
+        v: &mut [f32],
+    ) {
         readout(
-            &self.params[self.critic_w..self.critic_w + fc],
-            &self.params[self.critic_b..self.critic_b + 1],
+            &self.params[w..w + fc],
+            &self.params[b..b + 1],
             phi,
             n,
             fc,
@@ -192,11 +251,21 @@ impl RandomFeatureActorCritic {
         );
     }
 
-    /// The critic's kept features and readout, for the ridge fit and its tests.
-    pub fn critic_readout_mut(&mut self) -> (&[f32], &mut [f32], usize) {
-        let fc = self.critic_features.dim();
-        let (lo, hi) = (self.critic_w, self.critic_b + 1);
-        (&self.kept_critic, &mut self.params[lo..hi], fc)
+    /// The random-feature critic's readout offsets and feature dimension.
+    fn critic_readout(&self) -> Option<(usize, usize, usize)> {
+        match &self.critic {
+            Critic::Features { features, w, b, .. } => Some((*w, *b, features.dim())),
+            Critic::Trained(_) | Critic::Placeholder => None,
+        }
+    }
+}
+
+/// Draws every layer of `net` U[-s/sqrt(fan_in), s/sqrt(fan_in)] into `buf`.
+fn init_layers(rng: &mut rand_chacha::ChaCha8Rng, net: &Mlp, buf: &mut [f32], scale: f32) {
+    for l in 0..net.num_layers() {
+        let (wr, br, fan_in, _) = net.layer_ranges(l);
+        let (w, b) = buf.split_at_mut(br.start);
+        init_uniform_fan_in(rng, &mut w[wr], &mut b[..br.len()], fan_in, scale);
     }
 }
 
@@ -244,7 +313,7 @@ impl ActorCritic for RandomFeatureActorCritic {
     }
 
     fn needs_stored_observations(&self) -> bool {
-        false
+        matches!(self.critic, Critic::Trained(_))
     }
 
     fn act(
@@ -256,31 +325,56 @@ impl ActorCritic for RandomFeatureActorCritic {
         values: &mut [f32],
         slot: Option<usize>,
     ) {
-        let (fa, fc) = (self.actor_features.dim(), self.critic_features.dim());
+        let fa = self.actor_features.dim();
         self.actor_features
             .net
             .forward(&self.frozen, obs, n, &mut self.act_actor_ws);
-        self.critic_features
-            .net
-            .forward(&self.frozen, critic_in, n, &mut self.act_critic_ws);
         let phi_a = &self.act_actor_ws.outs.last().unwrap()[..n * fa];
-        let phi_c = &self.act_critic_ws.outs.last().unwrap()[..n * fc];
         self.readout_actor(phi_a, n, mu);
-        self.readout_critic(phi_c, n, values);
         if let Some(t) = slot {
             let base = t * self.shape.act_batch;
             self.kept_actor[base * fa..(base + n) * fa].copy_from_slice(phi_a);
-            self.kept_critic[base * fc..(base + n) * fc].copy_from_slice(phi_c);
+        }
+        self.values(critic_in, n, values);
+        if let (
+            Some(t),
+            Critic::Features {
+                features,
+                kept,
+                act_ws,
+                ..
+            },
+        ) = (slot, &mut self.critic)
+        {
+            let fc = features.dim();
+            let base = t * self.shape.act_batch;
+            kept[base * fc..(base + n) * fc]
+                .copy_from_slice(&act_ws.outs.last().unwrap()[..n * fc]);
         }
     }
 
     fn values(&mut self, critic_in: &[f32], n: usize, values: &mut [f32]) {
-        let fc = self.critic_features.dim();
-        self.critic_features
-            .net
-            .forward(&self.frozen, critic_in, n, &mut self.act_critic_ws);
-        let phi_c = &self.act_critic_ws.outs.last().unwrap()[..n * fc];
-        self.readout_critic(phi_c, n, values);
+        let mut critic = std::mem::replace(&mut self.critic, Critic::Placeholder);
+        match &mut critic {
+            Critic::Features {
+                features,
+                act_ws,
+                w,
+                b,
+                ..
+            } => {
+                let fc = features.dim();
+                features.net.forward(&self.frozen, critic_in, n, act_ws);
+                let phi_c = &act_ws.outs.last().unwrap()[..n * fc];
+                self.readout_critic((*w, *b, fc), phi_c, n, values);
+            }
+            Critic::Trained(tc) => {
+                tc.net.forward(&self.params, critic_in, n, &mut tc.act_ws);
+                values[..n].copy_from_slice(&tc.act_ws.outs.last().unwrap()[..n]);
+            }
+            Critic::Placeholder => unreachable!(),
+        }
+        self.critic = critic;
     }
 
     fn mean_action(&mut self, obs: &[f32], n: usize, mu: &mut [f32]) {
@@ -292,16 +386,38 @@ impl ActorCritic for RandomFeatureActorCritic {
         self.readout_actor(phi_a, n, mu);
     }
 
-    fn rollout_values(&mut self, _st: &RolloutStorage, idx: &[u32], out: &mut [f32]) {
-        let fc = self.critic_features.dim();
-        let mut phi = vec![0.0f32; CHUNK * fc];
-        for (ix, o) in idx.chunks(CHUNK).zip(out.chunks_mut(CHUNK)) {
-            for (r, &s) in ix.iter().enumerate() {
-                let s = s as usize;
-                phi[r * fc..(r + 1) * fc].copy_from_slice(&self.kept_critic[s * fc..(s + 1) * fc]);
+    fn rollout_values(&mut self, st: &RolloutStorage, idx: &[u32], out: &mut [f32]) {
+        let mut critic = std::mem::replace(&mut self.critic, Critic::Placeholder);
+        match &mut critic {
+            Critic::Features {
+                features,
+                kept,
+                w,
+                b,
+                ..
+            } => {
+                let fc = features.dim();
+                let mut phi = vec![0.0f32; CHUNK * fc];
+                for (ix, o) in idx.chunks(CHUNK).zip(out.chunks_mut(CHUNK)) {
+                    for (r, &s) in ix.iter().enumerate() {
+                        let s = s as usize;
+                        phi[r * fc..(r + 1) * fc].copy_from_slice(&kept[s * fc..(s + 1) * fc]);
+                    }
+                    self.readout_critic((*w, *b, fc), &phi, ix.len(), o);
+                }
             }
-            self.readout_critic(&phi, ix.len(), o);
+            Critic::Trained(tc) => {
+                let cap = self.shape.minibatch;
+                for (ix, o) in idx.chunks(cap).zip(out.chunks_mut(cap)) {
+                    gather_rows(&st.critic_obs, self.shape.critic_in_dim, ix, &mut tc.mb_in);
+                    tc.net
+                        .forward(&self.params, &tc.mb_in, ix.len(), &mut tc.mb_ws);
+                    o.copy_from_slice(&tc.mb_ws.outs.last().unwrap()[..ix.len()]);
+                }
+            }
+            Critic::Placeholder => unreachable!(),
         }
+        self.critic = critic;
     }
 
     fn minibatch_gradients(
@@ -310,36 +426,53 @@ impl ActorCritic for RandomFeatureActorCritic {
         idx: &[u32],
         coefs: &LossCoefs,
     ) -> LossSums {
-        let (a, fa, fc) = (
-            self.shape.action_dim,
-            self.actor_features.dim(),
-            self.critic_features.dim(),
-        );
+        let (a, fa) = (self.shape.action_dim, self.actor_features.dim());
+        let mb = idx.len();
         let mut std = vec![0.0f32; a];
         self.effective_std(&mut std);
-        let n_chunks = idx.len().div_ceil(CHUNK);
+        // A trained critic runs its forward pass over the whole minibatch
+        // first; the fused chunks then read its values.
+        if let Critic::Trained(tc) = &mut self.critic {
+            gather_rows(&st.critic_obs, self.shape.critic_in_dim, idx, &mut tc.mb_in);
+            tc.net.forward(&self.params, &tc.mb_in, mb, &mut tc.mb_ws);
+        }
+        let n_chunks = mb.div_ceil(CHUNK);
         let per_task = n_chunks.div_ceil(TASKS);
         let mut scratch = std::mem::take(&mut self.scratch);
         let this = &*self;
-        let (aw, ab, cw, cb) = (self.actor_w, self.actor_b, self.critic_w, self.critic_b);
+        let readout_c = this.critic_readout();
+        let (aw, ab) = (self.actor_w, self.actor_b);
         scratch.par_iter_mut().enumerate().for_each(|(task, s)| {
             s.grad.fill(0.0);
             s.d_std.fill(0.0);
+            s.d_v_rows.clear();
             s.sums = LossSums::default();
             for chunk in task * per_task..((task + 1) * per_task).min(n_chunks) {
                 let lo = chunk * CHUNK;
-                let hi = (lo + CHUNK).min(idx.len());
+                let hi = (lo + CHUNK).min(mb);
                 let ix = &idx[lo..hi];
                 let n = ix.len();
                 for (r, &smp) in ix.iter().enumerate() {
                     let smp = smp as usize;
                     s.phi_a[r * fa..(r + 1) * fa]
                         .copy_from_slice(&this.kept_actor[smp * fa..(smp + 1) * fa]);
-                    s.phi_c[r * fc..(r + 1) * fc]
-                        .copy_from_slice(&this.kept_critic[smp * fc..(smp + 1) * fc]);
                 }
                 this.readout_actor(&s.phi_a, n, &mut s.mu);
-                this.readout_critic(&s.phi_c, n, &mut s.v);
+                match &this.critic {
+                    Critic::Features { kept, .. } => {
+                        let (_, _, fc) = readout_c.expect("a random-feature critic has a readout");
+                        for (r, &smp) in ix.iter().enumerate() {
+                            let smp = smp as usize;
+                            s.phi_c[r * fc..(r + 1) * fc]
+                                .copy_from_slice(&kept[smp * fc..(smp + 1) * fc]);
+                        }
+                        this.readout_critic(readout_c.unwrap(), &s.phi_c, n, &mut s.v);
+                    }
+                    Critic::Trained(tc) => {
+                        s.v[..n].copy_from_slice(&tc.mb_ws.outs.last().unwrap()[lo..hi]);
+                    }
+                    Critic::Placeholder => unreachable!(),
+                }
                 let sums = chunk_loss_grads(
                     st,
                     ix,
@@ -369,18 +502,23 @@ impl ActorCritic for RandomFeatureActorCritic {
                         *g += d;
                     }
                 }
-                matmul(
-                    &mut s.grad[cw..cw + fc],
-                    &s.d_v,
-                    Op::T,
-                    &s.phi_c,
-                    Op::N,
-                    1,
-                    n,
-                    fc,
-                    true,
-                );
-                s.grad[cb] += s.d_v[..n].iter().sum::<f32>();
+                match readout_c {
+                    Some((cw, cb, fc)) => {
+                        matmul(
+                            &mut s.grad[cw..cw + fc],
+                            &s.d_v,
+                            Op::T,
+                            &s.phi_c,
+                            Op::N,
+                            1,
+                            n,
+                            fc,
+                            true,
+                        );
+                        s.grad[cb] += s.d_v[..n].iter().sum::<f32>();
+                    }
+                    None => s.d_v_rows.extend_from_slice(&s.d_v[..n]),
+                }
             }
         });
         self.grads.fill(0.0);
@@ -394,6 +532,18 @@ impl ActorCritic for RandomFeatureActorCritic {
                 *d += p;
             }
             sums.add(&s.sums);
+        }
+        if let Critic::Trained(tc) = &mut self.critic {
+            // Tasks cover consecutive row ranges in task order.
+            let mut at = 0;
+            for s in &scratch {
+                tc.d_v[at..at + s.d_v_rows.len()].copy_from_slice(&s.d_v_rows);
+                at += s.d_v_rows.len();
+            }
+            debug_assert_eq!(at, mb);
+            tc.net
+                .backward_partials(&self.params, &tc.mb_in, mb, &mut tc.mb_ws, &tc.d_v, false);
+            tc.net.add_gradients(&tc.mb_ws, &mut self.grads);
         }
         self.scratch = scratch;
         let sr = self.std_range();
@@ -418,16 +568,22 @@ impl ActorCritic for RandomFeatureActorCritic {
     }
 
     fn fit_critic_ridge(&mut self, st: &RolloutStorage, lambda: f64) -> Result<(), String> {
-        let fc = self.critic_features.dim();
+        let Critic::Features {
+            features,
+            kept,
+            w,
+            b,
+            ..
+        } = &self.critic
+        else {
+            return Err(
+                "critic_fit = \"ridge\" needs the random-feature critic (model.randpol_critic = \"random_features\")".into(),
+            );
+        };
+        let fc = features.dim();
         let s = st.num_samples();
-        let sol = super::ridge::ridge_readout(
-            &self.kept_critic[..s * fc],
-            &st.returns[..s],
-            s,
-            fc,
-            lambda,
-        )?;
-        let (cw, cb) = (self.critic_w, self.critic_b);
+        let sol = super::ridge::ridge_readout(&kept[..s * fc], &st.returns[..s], s, fc, lambda)?;
+        let (cw, cb) = (*w, *b);
         self.params[cw..cw + fc].copy_from_slice(&sol[..fc]);
         self.params[cb] = sol[fc];
         Ok(())
