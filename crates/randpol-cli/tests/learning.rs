@@ -1,4 +1,4 @@
-//! Learning tests: both algorithms (and RANDPOL with its natural actor step) must lift the mean Pendulum return from
+//! Learning tests: both algorithms (and RANDPOL with its natural actor step or a trained critic) must lift the mean Pendulum return from
 //! the random policy's (about -1200) above -400 within 1M env steps, for
 //! each of three fixed seeds.
 
@@ -60,4 +60,12 @@ fn randpol_learns_pendulum_for_three_seeds() {
 #[test]
 fn randpol_with_the_natural_actor_step_learns_pendulum_for_three_seeds() {
     check("pendulum-randpol", &["algorithm.actor_step=\"natural\""]);
+}
+
+#[test]
+fn randpol_under_a_trained_mlp_critic_learns_pendulum_for_three_seeds() {
+    check(
+        "pendulum-randpol",
+        &["model.randpol_critic=\"mlp\"", "model.critic_hidden=[64,64]"],
+    );
 }
