@@ -1,18 +1,26 @@
 #!/usr/bin/env bash
-# Reproduces docs/results.md: RANDPOL against PPO on the flat Go2 task, three
-# seeds each, at a scale that fits a 2-core machine (512 envs; RANDPOL 200
-# iterations x 50 steps = 5.1M env steps, PPO 400 x 24 = 4.9M), with both
-# algorithms' 2-core presets otherwise unchanged. Each seed is evaluated on the
-# fixed command grid (`randpol eval`), then one report covers all six runs.
-# Rerunning skips finished seeds and resumes an interrupted one.
+# Reproduces docs/results.md: on the flat Go2 task, three seeds each, at a
+# scale that fits a 2-core machine (512 envs):
+# - RANDPOL with the paper's recipe (random-feature critic; the
+#   go2-randpol-paper preset's algorithm on the flat task): 200 iterations x
+#   50 steps = 5.1M env steps;
+# - RANDPOL's actor under a trained MLP critic (the go2-randpol-flat preset):
+#   400 iterations x 24 steps = 4.9M env steps;
+# - PPO (the go2-ppo-flat preset): 400 iterations x 24 steps = 4.9M env steps.
+# Each seed is evaluated on the fixed command grid (`randpol eval`), then one
+# report covers all nine runs. Rerunning skips finished seeds and resumes an
+# interrupted one.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 make build
 B=./target/release/randpol
 OUT=${OUT:-runs/results}
 SEEDS=${SEEDS:-3}
-$B sweep --preset go2-randpol-flat --seeds "$SEEDS" --out "$OUT/randpol" \
+$B sweep --preset go2-randpol-flat-paper-recipe --seeds "$SEEDS" --out "$OUT/randpol" \
   --set task.num_envs=512 --set runner.max_iterations=200
+$B sweep --preset go2-randpol-flat --seeds "$SEEDS" --out "$OUT/randpol-mlp-critic" \
+  --set task.num_envs=512 --set runner.max_iterations=400
 $B sweep --preset go2-ppo-flat --seeds "$SEEDS" --out "$OUT/ppo" \
   --set task.num_envs=512 --set runner.max_iterations=400
-$B report "$OUT"/randpol/go2-randpol-flat-s* "$OUT"/ppo/go2-ppo-flat-s* --out "${REPORT:-docs/results}"
+$B report "$OUT"/randpol/go2-randpol-flat-paper-recipe-s* "$OUT"/randpol-mlp-critic/go2-randpol-flat-s* \
+  "$OUT"/ppo/go2-ppo-flat-s* --out "${REPORT:-docs/results}"

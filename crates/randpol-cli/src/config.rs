@@ -53,6 +53,10 @@ pub const PRESETS: &[(&str, &str)] = &[
         "go2-randpol-flat",
         include_str!("../../../configs/go2-randpol-flat.toml"),
     ),
+    (
+        "go2-randpol-flat-paper-recipe",
+        include_str!("../../../configs/go2-randpol-flat-paper-recipe.toml"),
+    ),
 ];
 
 pub fn preset_text(name: &str) -> Result<&'static str> {

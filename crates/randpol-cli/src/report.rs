@@ -1,6 +1,7 @@
 //! `randpol report RUN_DIR... [--out DIR]`: the paper's Table I (the last 100
 //! episodes) and Table II (cost and size), mean and sample std across seeds
-//! per algorithm, plus the learning-curve figures with a 95% confidence band.
+//! per method (PPO; RANDPOL with the paper's random-feature critic; RANDPOL
+//! with a trained MLP critic), plus the learning-curve figures with a 95% confidence band.
 //!
 //! Conventions the tables follow:
 //! - The std is the sample std (n - 1) across runs; with one run there is
@@ -18,7 +19,7 @@ use anyhow::{Context, Result, anyhow, bail};
 use clap::Args;
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use randpol_core::config::AlgorithmKind;
+use randpol_core::config::{AlgorithmKind, RandpolCritic};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Component, Path, PathBuf};
@@ -204,7 +205,7 @@ impl Metrics {
 #[derive(Debug, Clone)]
 pub struct Run {
     pub dir: PathBuf,
-    pub kind: AlgorithmKind,
+    pub method: Method,
     pub size: ModelSize,
     pub metrics: Metrics,
     /// `eval.json`'s values in [`TABLE1_METRICS`] order, when the file parses.
@@ -230,7 +231,7 @@ impl Run {
         let cfg = TrainConfig::load(None, Some(&config), &[])?;
         Ok(Run {
             dir: dir.to_path_buf(),
-            kind: cfg.algorithm.kind,
+            method: Method::of(cfg.algorithm.kind, cfg.model.randpol_critic),
             size: cfg.model_size(),
             metrics: Metrics::read(&metrics)?,
             eval: read_eval(&dir.join("eval.json")),
@@ -259,24 +260,47 @@ fn read_eval(path: &Path) -> Option<[Option<f64>; 5]> {
     Some(TABLE1_METRICS.map(|(_, _, key)| obj.get(key).and_then(|x| x.as_f64())))
 }
 
-pub fn label(kind: AlgorithmKind) -> &'static str {
-    match kind {
-        AlgorithmKind::Randpol => "RANDPOL",
-        AlgorithmKind::Ppo => "PPO",
+/// What a report compares: the algorithm, and for RANDPOL its critic (the
+/// paper's random features or a trained MLP), in table order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Method {
+    Randpol,
+    RandpolMlpCritic,
+    Ppo,
+}
+
+impl Method {
+    pub const ALL: [Method; 3] = [Method::Randpol, Method::RandpolMlpCritic, Method::Ppo];
+
+    pub fn of(kind: AlgorithmKind, critic: RandpolCritic) -> Self {
+        match (kind, critic) {
+            (AlgorithmKind::Ppo, _) => Method::Ppo,
+            (AlgorithmKind::Randpol, RandpolCritic::RandomFeatures) => Method::Randpol,
+            (AlgorithmKind::Randpol, RandpolCritic::Mlp) => Method::RandpolMlpCritic,
+        }
+    }
+
+    pub fn label(self) -> &'static str {
+        match self {
+            Method::Randpol => "RANDPOL",
+            Method::RandpolMlpCritic => "RANDPOL (MLP critic)",
+            Method::Ppo => "PPO",
+        }
+    }
+
+    fn colour(self) -> RGBColor {
+        match self {
+            Method::Randpol => RGBColor(31, 119, 180),
+            Method::RandpolMlpCritic => RGBColor(44, 160, 44),
+            Method::Ppo => RGBColor(214, 96, 20),
+        }
     }
 }
 
-fn colour(kind: AlgorithmKind) -> RGBColor {
-    match kind {
-        AlgorithmKind::Randpol => RGBColor(31, 119, 180),
-        AlgorithmKind::Ppo => RGBColor(214, 96, 20),
-    }
-}
-
-/// The runs of one algorithm, in command-line order.
+/// The runs of one method, in command-line order.
 #[derive(Debug, Clone)]
 pub struct Group {
-    pub kind: AlgorithmKind,
+    pub method: Method,
     pub runs: Vec<Run>,
 }
 
@@ -325,7 +349,7 @@ pub struct CostRow {
 
 impl Group {
     pub fn label(&self) -> &'static str {
-        label(self.kind)
+        self.method.label()
     }
 
     /// Table I: mean and std across runs of each run's last-100-episode values.
@@ -545,11 +569,15 @@ impl Report {
             .iter()
             .map(|d| Run::load(d))
             .collect::<Result<Vec<_>>>()?;
-        let groups = [AlgorithmKind::Randpol, AlgorithmKind::Ppo]
+        let groups = Method::ALL
             .into_iter()
-            .map(|kind| Group {
-                kind,
-                runs: runs.iter().filter(|r| r.kind == kind).cloned().collect(),
+            .map(|method| Group {
+                method,
+                runs: runs
+                    .iter()
+                    .filter(|r| r.method == method)
+                    .cloned()
+                    .collect(),
             })
             .filter(|g| !g.runs.is_empty())
             .collect();
@@ -700,7 +728,7 @@ impl Report {
                     g.runs.len(),
                     if g.runs.len() == 1 { "" } else { "s" }
                 ),
-                colour: colour(g.kind),
+                colour: g.method.colour(),
                 points: g.curve(column),
             })
             .collect()

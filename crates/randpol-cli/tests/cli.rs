@@ -370,7 +370,8 @@ fn the_flat_go2_task_trains_end_to_end_on_mujoco() {
         "algorithm.num_steps_per_env=8",
     ]);
     assert!(ok, "{err}");
-    assert!(stdout.contains("5,225"), "{stdout}");
+    // RANDPOL's actor readout and std under the preset's MLP critic.
+    assert!(stdout.contains("200,409"), "{stdout}");
     let csv = std::fs::read_to_string(out.join("metrics.csv")).unwrap();
     let header = csv.lines().next().unwrap();
     assert!(header.contains("Curriculum/lin_vel_x_max"), "{header}");

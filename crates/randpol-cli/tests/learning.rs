@@ -66,6 +66,9 @@ fn randpol_with_the_natural_actor_step_learns_pendulum_for_three_seeds() {
 fn randpol_under_a_trained_mlp_critic_learns_pendulum_for_three_seeds() {
     check(
         "pendulum-randpol",
-        &["model.randpol_critic=\"mlp\"", "model.critic_hidden=[64,64]"],
+        &[
+            "model.randpol_critic=\"mlp\"",
+            "model.critic_hidden=[64,64]",
+        ],
     );
 }

@@ -113,7 +113,8 @@ fn write_run(dir: &Path, s: &Synth) {
 
 fn randpol(phase: f64) -> Synth {
     Synth {
-        preset: "go2-randpol-flat",
+        // The paper's recipe: random-feature critic, 5,225 trainable.
+        preset: "go2-randpol-paper",
         iterations: 40,
         steps_per_iteration: 1024 * 50,
         seconds_per_iteration: 2.5,
@@ -211,6 +212,26 @@ fn assert_stat(s: Option<Stat>, n: usize, mean: f64, std: f64) {
     assert_eq!(s.n, n, "{s:?}");
     assert!(close(s.mean, mean), "mean {} != {mean}", s.mean);
     assert!(close(s.std.unwrap(), std), "std {:?} != {std}", s.std);
+}
+
+#[test]
+fn randpol_under_a_trained_critic_is_its_own_group() {
+    let root = common::temp_dir("report-methods");
+    let mut dirs = make_runs(&root);
+    let d = root.join("runs").join("randpol-mlp-s1");
+    write_run(
+        &d,
+        &Synth {
+            preset: "go2-randpol-flat",
+            ..randpol(0.5)
+        },
+    );
+    dirs.push(d);
+    let report = Report::load(&dirs).unwrap();
+    let labels: Vec<&str> = report.groups.iter().map(|g| g.label()).collect();
+    assert_eq!(labels, ["RANDPOL", "RANDPOL (MLP critic)", "PPO"]);
+    let sizes: Vec<usize> = report.groups.iter().map(|g| g.runs.len()).collect();
+    assert_eq!(sizes, [2, 1, 3]);
 }
 
 #[test]
