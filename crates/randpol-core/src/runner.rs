@@ -406,8 +406,8 @@ impl OnPolicyRunner {
         Ok(())
     }
 
-    /// The bootstrap value pass, GAE and the PPO update.
-    pub fn learn(&mut self) -> Result<UpdateStats, String> {
+    /// The bootstrap value pass and GAE over the collected rollout.
+    pub fn compute_returns(&mut self) {
         let n = self.env.spec().num_envs;
         self.model.values(&self.critic_n, n, &mut self.values);
         self.storage.compute_returns(
@@ -415,6 +415,11 @@ impl OnPolicyRunner {
             self.algo_cfg.gamma as f32,
             self.algo_cfg.lam as f32,
         );
+    }
+
+    /// The bootstrap value pass, GAE and the PPO update.
+    pub fn learn(&mut self) -> Result<UpdateStats, String> {
+        self.compute_returns();
         self.update.update(self.model.as_mut(), &mut self.storage)
     }
 
