@@ -181,6 +181,30 @@ fn main() -> Result<()> {
         );
         fits.push((name, features(&net, &w, &x, s, cd), net.out_dim()));
     }
+    // The paper's features plus every product of two of the first 12 critic
+    // inputs (base linear and angular velocity, gravity, command): the
+    // tracking rewards are quadratic in these.
+    {
+        let (net, w) = feature_map(cd, &[500, 400], 1.0, 1);
+        let base = features(&net, &w, &x, s, cd);
+        let q = 12;
+        let pairs: Vec<(usize, usize)> = (0..q).flat_map(|i| (i..q).map(move |j| (i, j))).collect();
+        let f = 400 + pairs.len();
+        let mut phi = Vec::with_capacity(s * f);
+        for r in 0..s {
+            phi.extend_from_slice(&base[r * 400..(r + 1) * 400]);
+            let xr = &x[r * cd..r * cd + q];
+            phi.extend(pairs.iter().map(|&(i, j)| xr[i] * xr[j]));
+        }
+        fits.push((
+            format!(
+                "the paper's 60-500-400 features plus the {} products of the first {q} inputs",
+                pairs.len()
+            ),
+            phi,
+            f,
+        ));
+    }
     for bw in [2.0, 4.0, 8.0] {
         fits.push((
             format!("random Fourier features, 2000, bandwidth {bw}, ridge"),
