@@ -23,7 +23,7 @@ use randpol::config::TrainConfig;
 use randpol_core::algo::ridge::ridge_readout;
 use randpol_core::checkpoint;
 use randpol_core::config::RandpolCritic;
-use randpol_core::nn::{Activation, Mlp, MlpWorkspace, init_uniform_fan_in};
+use randpol_core::nn::{Activation, Mlp, MlpWorkspace};
 use randpol_core::params::ParamLayout;
 use randpol_core::rng::{Stream, stream};
 use randpol_core::runner::OnPolicyRunner;
@@ -39,12 +39,7 @@ fn feature_map(in_dim: usize, widths: &[usize], scale: f32, seed: u64) -> (Mlp, 
     dims.extend(widths);
     let net = Mlp::register(&mut layout, "f", &dims, Activation::Elu, true);
     let mut w = vec![0.0f32; layout.total];
-    let mut rng = stream(seed, Stream::FrozenFeatures);
-    for l in 0..net.num_layers() {
-        let (wr, br, fan_in, _) = net.layer_ranges(l);
-        let (a, b) = w.split_at_mut(br.start);
-        init_uniform_fan_in(&mut rng, &mut a[wr], &mut b[..br.len()], fan_in, scale);
-    }
+    net.init_uniform_fan_in(&mut stream(seed, Stream::FrozenFeatures), &mut w, scale);
     (net, w)
 }
 

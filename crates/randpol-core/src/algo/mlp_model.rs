@@ -3,7 +3,7 @@
 use super::loss::{LossCoefs, LossSums, chunk_loss_grads};
 use super::model::{ActorCritic, ModelShape, gather_rows};
 use crate::config::ModelConfig;
-use crate::nn::{Mlp, MlpWorkspace, init_uniform_fan_in};
+use crate::nn::{Mlp, MlpWorkspace};
 use crate::params::ParamLayout;
 use crate::rng::{Stream, stream};
 use crate::storage::RolloutStorage;
@@ -47,11 +47,7 @@ impl MlpActorCritic {
         let mut params = vec![0.0f32; layout.total];
         let mut rng = stream(seed, Stream::TrainableInit);
         for net in [&actor, &critic] {
-            for l in 0..net.num_layers() {
-                let (wr, br, fan_in, _) = net.layer_ranges(l);
-                let (w, b) = params.split_at_mut(br.start);
-                init_uniform_fan_in(&mut rng, &mut w[wr], &mut b[..br.len()], fan_in, 1.0);
-            }
+            net.init_uniform_fan_in(&mut rng, &mut params, 1.0);
         }
         params[std_off..std_off + shape.action_dim].fill(cfg.init_std as f32);
         Self {

@@ -70,8 +70,6 @@ enum Critic {
     },
     /// Trained end to end on the stored critic observations.
     Trained(TrainedCritic),
-    /// Held only while a method has the critic out of `self`.
-    Placeholder,
 }
 
 struct TrainedCritic {
@@ -135,7 +133,7 @@ impl RandomFeatureActorCritic {
             (critic_net.as_ref(), critic_scale),
         ] {
             let Some(net) = net else { continue };
-            init_layers(&mut rng, net, &mut frozen, scale as f32);
+            net.init_uniform_fan_in(&mut rng, &mut frozen, scale as f32);
         }
         let fa = actor_net.out_dim();
         let a = shape.action_dim;
@@ -144,17 +142,27 @@ impl RandomFeatureActorCritic {
         let actor_w = layout.push("actor.readout.weight", &[a, fa]);
         let actor_b = layout.push("actor.readout.bias", &[a]);
         let std_off = layout.push("std", &[a]);
-        let (critic_readout, trained_net) = match &critic_net {
+        let critic = match critic_net {
             Some(net) => {
                 let fc = net.out_dim();
-                let w = layout.push("critic.readout.weight", &[1, fc]);
-                let b = layout.push("critic.readout.bias", &[1]);
-                (Some((w, b, fc)), None)
+                Critic::Features {
+                    w: layout.push("critic.readout.weight", &[1, fc]),
+                    b: layout.push("critic.readout.bias", &[1]),
+                    act_ws: net.workspace(shape.act_batch),
+                    kept: vec![0.0; shape.rollout_samples * fc],
+                    features: RandomFeatures { net },
+                }
             }
             None => {
                 cdims.push(1);
                 let net = Mlp::register(&mut layout, "critic", &cdims, cfg.activation, false);
-                (None, Some(net))
+                Critic::Trained(TrainedCritic {
+                    act_ws: net.workspace(shape.act_batch),
+                    mb_ws: net.workspace(shape.minibatch),
+                    mb_in: vec![0.0; shape.minibatch * shape.critic_in_dim],
+                    d_v: vec![0.0; shape.minibatch],
+                    net,
+                })
             }
         };
         let mut params = vec![0.0f32; layout.total];
@@ -163,15 +171,20 @@ impl RandomFeatureActorCritic {
             let (w, b) = params.split_at_mut(actor_b);
             init_uniform_fan_in(&mut rng, &mut w[actor_w..], &mut b[..a], fa, 1.0);
         }
-        if let Some((cw, cb, fc)) = critic_readout {
-            let (w, b) = params.split_at_mut(cb);
-            init_uniform_fan_in(&mut rng, &mut w[cw..], &mut b[..1], fc, 1.0);
-        }
-        if let Some(net) = &trained_net {
-            init_layers(&mut rng, net, &mut params, 1.0);
-        }
+        // Critic features per row in the fused chunks (none for a trained critic).
+        let fc = match &critic {
+            Critic::Features { features, w, b, .. } => {
+                let fc = features.dim();
+                let (wp, bp) = params.split_at_mut(*b);
+                init_uniform_fan_in(&mut rng, &mut wp[*w..], &mut bp[..1], fc, 1.0);
+                fc
+            }
+            Critic::Trained(tc) => {
+                tc.net.init_uniform_fan_in(&mut rng, &mut params, 1.0);
+                0
+            }
+        };
         params[std_off..std_off + a].fill(cfg.init_std as f32);
-        let fc = critic_readout.map_or(0, |(_, _, fc)| fc);
         let scratch = (0..TASKS)
             .map(|_| TaskScratch {
                 phi_a: vec![0.0; CHUNK * fa],
@@ -186,23 +199,6 @@ impl RandomFeatureActorCritic {
                 sums: LossSums::default(),
             })
             .collect();
-        let critic = match (critic_net, critic_readout, trained_net) {
-            (Some(net), Some((w, b, fc)), _) => Critic::Features {
-                act_ws: net.workspace(shape.act_batch),
-                kept: vec![0.0; shape.rollout_samples * fc],
-                features: RandomFeatures { net },
-                w,
-                b,
-            },
-            (_, _, Some(net)) => Critic::Trained(TrainedCritic {
-                act_ws: net.workspace(shape.act_batch),
-                mb_ws: net.workspace(shape.minibatch),
-                mb_in: vec![0.0; shape.minibatch * shape.critic_in_dim],
-                d_v: vec![0.0; shape.minibatch],
-                net,
-            }),
-            _ => unreachable!("a critic is either random features or trained"),
-        };
         Self {
             act_actor_ws: actor_net.workspace(shape.act_batch),
             kept_actor: vec![0.0; shape.rollout_samples * fa],
@@ -233,40 +229,26 @@ impl RandomFeatureActorCritic {
         );
     }
 
-    /// Values of `n` rows of critic features under the readout at `w`, `b`.
-    fn readout_critic(
-        &self,
-        (w, b, fc): (usize, usize, usize),
-        phi: &[f32],
-        n: usize,
-        v: &mut [f32],
-    ) {
-        readout(
-            &self.params[w..w + fc],
-            &self.params[b..b + 1],
-            phi,
-            n,
-            fc,
-            v,
-        );
-    }
-
     /// The random-feature critic's readout offsets and feature dimension.
     fn critic_readout(&self) -> Option<(usize, usize, usize)> {
         match &self.critic {
             Critic::Features { features, w, b, .. } => Some((*w, *b, features.dim())),
-            Critic::Trained(_) | Critic::Placeholder => None,
+            Critic::Trained(_) => None,
         }
     }
 }
 
-/// Draws every layer of `net` U[-s/sqrt(fan_in), s/sqrt(fan_in)] into `buf`.
-fn init_layers(rng: &mut rand_chacha::ChaCha8Rng, net: &Mlp, buf: &mut [f32], scale: f32) {
-    for l in 0..net.num_layers() {
-        let (wr, br, fan_in, _) = net.layer_ranges(l);
-        let (w, b) = buf.split_at_mut(br.start);
-        init_uniform_fan_in(rng, &mut w[wr], &mut b[..br.len()], fan_in, scale);
-    }
+/// Values of `n` rows of critic features under the readout at offsets
+/// `w`, `b` of `params` (a free function, so a caller can hold the critic
+/// mutably meanwhile).
+fn readout_critic(
+    params: &[f32],
+    (w, b, fc): (usize, usize, usize),
+    phi: &[f32],
+    n: usize,
+    v: &mut [f32],
+) {
+    readout(&params[w..w + fc], &params[b..b + 1], phi, n, fc, v);
 }
 
 /// `out[n, k] = phi[n, f] w[k, f]^T + b`.
@@ -354,8 +336,7 @@ impl ActorCritic for RandomFeatureActorCritic {
     }
 
     fn values(&mut self, critic_in: &[f32], n: usize, values: &mut [f32]) {
-        let mut critic = std::mem::replace(&mut self.critic, Critic::Placeholder);
-        match &mut critic {
+        match &mut self.critic {
             Critic::Features {
                 features,
                 act_ws,
@@ -366,15 +347,13 @@ impl ActorCritic for RandomFeatureActorCritic {
                 let fc = features.dim();
                 features.net.forward(&self.frozen, critic_in, n, act_ws);
                 let phi_c = &act_ws.outs.last().unwrap()[..n * fc];
-                self.readout_critic((*w, *b, fc), phi_c, n, values);
+                readout_critic(&self.params, (*w, *b, fc), phi_c, n, values);
             }
             Critic::Trained(tc) => {
                 tc.net.forward(&self.params, critic_in, n, &mut tc.act_ws);
                 values[..n].copy_from_slice(&tc.act_ws.outs.last().unwrap()[..n]);
             }
-            Critic::Placeholder => unreachable!(),
         }
-        self.critic = critic;
     }
 
     fn mean_action(&mut self, obs: &[f32], n: usize, mu: &mut [f32]) {
@@ -387,8 +366,7 @@ impl ActorCritic for RandomFeatureActorCritic {
     }
 
     fn rollout_values(&mut self, st: &RolloutStorage, idx: &[u32], out: &mut [f32]) {
-        let mut critic = std::mem::replace(&mut self.critic, Critic::Placeholder);
-        match &mut critic {
+        match &mut self.critic {
             Critic::Features {
                 features,
                 kept,
@@ -403,7 +381,7 @@ impl ActorCritic for RandomFeatureActorCritic {
                         let s = s as usize;
                         phi[r * fc..(r + 1) * fc].copy_from_slice(&kept[s * fc..(s + 1) * fc]);
                     }
-                    self.readout_critic((*w, *b, fc), &phi, ix.len(), o);
+                    readout_critic(&self.params, (*w, *b, fc), &phi, ix.len(), o);
                 }
             }
             Critic::Trained(tc) => {
@@ -415,9 +393,7 @@ impl ActorCritic for RandomFeatureActorCritic {
                     o.copy_from_slice(&tc.mb_ws.outs.last().unwrap()[..ix.len()]);
                 }
             }
-            Critic::Placeholder => unreachable!(),
         }
-        self.critic = critic;
     }
 
     fn minibatch_gradients(
@@ -460,18 +436,18 @@ impl ActorCritic for RandomFeatureActorCritic {
                 this.readout_actor(&s.phi_a, n, &mut s.mu);
                 match &this.critic {
                     Critic::Features { kept, .. } => {
-                        let (_, _, fc) = readout_c.expect("a random-feature critic has a readout");
+                        let (cw, cb, fc) =
+                            readout_c.expect("a random-feature critic has a readout");
                         for (r, &smp) in ix.iter().enumerate() {
                             let smp = smp as usize;
                             s.phi_c[r * fc..(r + 1) * fc]
                                 .copy_from_slice(&kept[smp * fc..(smp + 1) * fc]);
                         }
-                        this.readout_critic(readout_c.unwrap(), &s.phi_c, n, &mut s.v);
+                        readout_critic(&this.params, (cw, cb, fc), &s.phi_c, n, &mut s.v);
                     }
                     Critic::Trained(tc) => {
                         s.v[..n].copy_from_slice(&tc.mb_ws.outs.last().unwrap()[lo..hi]);
                     }
-                    Critic::Placeholder => unreachable!(),
                 }
                 let sums = chunk_loss_grads(
                     st,

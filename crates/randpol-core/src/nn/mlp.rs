@@ -156,6 +156,16 @@ impl Mlp {
         )
     }
 
+    /// Draws every layer's weights and biases U[-s/sqrt(fan_in), s/sqrt(fan_in)]
+    /// into `params`, layer by layer (weights, then biases).
+    pub fn init_uniform_fan_in<R: rand::Rng>(&self, rng: &mut R, params: &mut [f32], scale: f32) {
+        for l in 0..self.num_layers() {
+            let (wr, br, fan_in, _) = self.layer_ranges(l);
+            let (w, b) = params.split_at_mut(br.start);
+            super::init_uniform_fan_in(rng, &mut w[wr], &mut b[..br.len()], fan_in, scale);
+        }
+    }
+
     /// The layers as plain dense layers over `params`, for export.
     pub fn dense_layers<'a>(&self, params: &'a [f32]) -> Vec<DenseLayer<'a>> {
         (0..self.layers.len())
