@@ -47,40 +47,37 @@ fn a_bad_set_fails_before_anything_runs_naming_the_key() {
         !out.exists(),
         "a failed config must not create the run directory"
     );
-    let (ok, _, err) = randpol(&[
-        "train",
-        "--preset",
+    refused(
         "pendulum-ppo",
-        "--set",
-        "algorithm.clip_param=-1",
-    ]);
-    assert!(!ok && err.contains("algorithm.clip_param"), "{err}");
+        &["algorithm.clip_param=-1"],
+        &["algorithm.clip_param"],
+    );
     // An option that only RANDPOL's fixed features support, asked of PPO.
-    let (ok, _, err) = randpol(&[
-        "train",
-        "--preset",
+    refused(
         "pendulum-ppo",
-        "--set",
-        "algorithm.actor_step=\"natural\"",
-    ]);
-    assert!(
-        !ok && err.contains("algorithm.actor_step") && err.contains("randpol"),
-        "{err}"
+        &["algorithm.actor_step=\"natural\""],
+        &["algorithm.actor_step", "randpol"],
     );
     // A closed-form critic fit asked of a trained critic.
-    let (ok, _, err) = randpol(&[
-        "train",
-        "--preset",
+    refused(
         "pendulum-randpol",
-        "--set",
-        "model.randpol_critic=\"mlp\"",
-        "--set",
-        "algorithm.critic_fit=\"ridge\"",
-    ]);
-    assert!(
-        !ok && err.contains("model.randpol_critic") && err.contains("random_features"),
-        "{err}"
+        &[
+            "model.randpol_critic=\"mlp\"",
+            "algorithm.critic_fit=\"ridge\"",
+        ],
+        &["model.randpol_critic", "random_features"],
     );
+}
+
+/// `randpol train --preset PRESET --set ...` fails, its error naming every
+/// one of `names`.
+fn refused(preset: &str, sets: &[&str], names: &[&str]) {
+    let mut args = vec!["train", "--preset", preset];
+    for s in sets {
+        args.extend(["--set", s]);
+    }
+    let (ok, _, err) = randpol(&args);
+    assert!(!ok && names.iter().all(|n| err.contains(n)), "{err}");
 }
 
 #[test]
