@@ -14,6 +14,17 @@
 //! MLP critic's advantages (returns minus its values). Near or above 1, a
 //! critic's advantages are mostly its own error.
 //!
+//!
+//! A second table asks what the update would do with each critic's
+//! advantages: the policy-gradient of the actor readout, `sum_i A_i
+//! (a_i - mu_i) / sigma^2 phi_i^T` (normalized advantages, the actor's frozen
+//! features `phi` plus a bias), summed over the rollouts on the even envs and
+//! on the odd envs separately. Its entry is the cosine between a critic's
+//! gradient on one half and the MLP critic's (lambda 0.95) on the other,
+//! averaged over both pairings: the two halves share no samples, so the MLP
+//! critic's own entry is the ceiling the sampling noise allows, and a critic
+//! whose entry is far below it points the actor elsewhere.
+//!
 //! `cargo run --release --example critic_probe -- CHECKPOINT [ITERATIONS]`
 
 use anyhow::{Context, Result, bail};
@@ -84,6 +95,38 @@ fn fourier_features(x: &[f32], n: usize, in_dim: usize, f: usize, bandwidth: f64
     out
 }
 
+/// One ELU layer of `f` units, each reading `k` inputs drawn at random:
+/// `elu(sum_j w_j x_j + b)`, `w ~ N(0, 1)`, `b ~ U(-2, 2)`. A dense random
+/// unit sees any one direction of a 60-dim input at weight ~ 1/sqrt(60);
+/// a sparse one resolves functions of a few inputs (the tracking errors).
+fn sparse_features(x: &[f32], n: usize, in_dim: usize, f: usize, k: usize, seed: u64) -> Vec<f32> {
+    // Constant inputs (unused observation slots) would give constant units.
+    let live: Vec<usize> = (0..in_dim)
+        .filter(|&j| {
+            let first = x[j];
+            x.chunks_exact(in_dim).take(n).any(|r| r[j] != first)
+        })
+        .collect();
+    let mut rng = stream(seed, Stream::FrozenFeatures);
+    let units: Vec<(Vec<(usize, f32)>, f32)> = (0..f)
+        .map(|_| {
+            let taps = rand::seq::index::sample(&mut rng, live.len(), k)
+                .into_iter()
+                .map(|j| (live[j], rng.sample::<f64, _>(StandardNormal) as f32))
+                .collect();
+            (taps, rng.random_range(-2.0f32..2.0))
+        })
+        .collect();
+    let act = Activation::Elu;
+    let mut out = vec![0.0f32; n * f];
+    for (row, xr) in out.chunks_exact_mut(f).zip(x.chunks_exact(in_dim)) {
+        for (o, (taps, b)) in row.iter_mut().zip(&units) {
+            *o = act.apply(taps.iter().map(|&(j, w)| w * xr[j]).sum::<f32>() + b);
+        }
+    }
+    out
+}
+
 fn variance(x: impl Iterator<Item = f64> + Clone) -> f64 {
     let n = x.clone().count() as f64;
     let mean = x.clone().sum::<f64>() / n;
@@ -122,11 +165,21 @@ fn main() -> Result<()> {
     let n_envs = runner.env.spec().num_envs;
     let cd = runner.storage.critic_obs_dim;
     let (mut x, mut y, mut v, mut env_of) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let mut rollouts = Vec::new();
     for _ in 0..iterations {
         runner.collect().map_err(|e| anyhow::anyhow!(e))?;
         runner.compute_returns();
         let st = &runner.storage;
         let s = st.num_samples();
+        let last_critic_in = runner.critic_inputs().to_vec();
+        let mut last_v = vec![0.0f32; n_envs];
+        runner.model.values(&last_critic_in, n_envs, &mut last_v);
+        let st = &runner.storage;
+        rollouts.push(Rollout {
+            storage: st.clone(),
+            last_critic_in,
+            last_v,
+        });
         x.extend_from_slice(&st.critic_obs[..s * cd]);
         y.extend(st.returns[..s].iter().map(|&r| r as f64));
         v.extend(st.values[..s].iter().map(|&r| r as f64));
@@ -200,6 +253,13 @@ fn main() -> Result<()> {
             f,
         ));
     }
+    for (f, k) in [(2000, 1), (2000, 2), (2000, 3), (4000, 2)] {
+        fits.push((
+            format!("sparse random ELU features, {f} units of {k} inputs, ridge"),
+            sparse_features(&x, s, cd, f, k, 1),
+            f,
+        ));
+    }
     for bw in [2.0, 4.0, 8.0] {
         fits.push((
             format!("random Fourier features, 2000, bandwidth {bw}, ridge"),
@@ -207,6 +267,7 @@ fn main() -> Result<()> {
             2000,
         ));
     }
+    let mut fitted: Vec<(String, Vec<f32>, FeatureMap)> = Vec::new();
     for (name, phi, f) in fits {
         let phi_train: Vec<f32> = train
             .iter()
@@ -227,6 +288,215 @@ fn main() -> Result<()> {
             })
             .collect();
         report(&name, &pred);
+        let map = if name.contains("60-500-400, init scale 1") {
+            Some(FeatureMap::Dense(&[500, 400]))
+        } else if name.contains("500-2000") {
+            Some(FeatureMap::Dense(&[500, 2000]))
+        } else if name.contains("2000 units of 2") {
+            Some(FeatureMap::Sparse(2000, 2))
+        } else if name.contains("4000 units of 2") {
+            Some(FeatureMap::Sparse(4000, 2))
+        } else {
+            None
+        };
+        if let Some(map) = map {
+            fitted.push((name, sol, map));
+        }
+    }
+    gradient_table(&runner, &rollouts, &fitted, cd)
+}
+
+/// How to recompute a fitted construction's features for the gradient table.
+#[derive(Clone, Copy)]
+enum FeatureMap {
+    Dense(&'static [usize]),
+    Sparse(usize, usize),
+}
+
+impl FeatureMap {
+    fn compute(self, x: &[f32], n: usize, cd: usize) -> (Vec<f32>, usize) {
+        match self {
+            FeatureMap::Dense(widths) => {
+                let (net, w) = feature_map(cd, widths, 1.0, 1);
+                (features(&net, &w, x, n, cd), net.out_dim())
+            }
+            FeatureMap::Sparse(f, k) => (sparse_features(x, n, cd, f, k, 1), f),
+        }
+    }
+}
+
+/// One collection's storage (with the MLP critic's values and lambda-0.95
+/// returns) and what its bootstrap pass read.
+struct Rollout {
+    storage: randpol_core::storage::RolloutStorage,
+    last_critic_in: Vec<f32>,
+    last_v: Vec<f32>,
+}
+
+/// Normalized GAE advantages of `r` with `values` / `last_values` in place
+/// of the MLP critic's, through the storage's own GAE pass.
+fn advantages(r: &Rollout, values: &[f32], last_values: &[f32], gamma: f32, lam: f32) -> Vec<f32> {
+    let mut st = r.storage.clone();
+    st.values.copy_from_slice(values);
+    st.compute_returns(last_values, gamma, lam);
+    st.normalize_advantages();
+    st.advantages
+}
+
+/// The actor's frozen features of every sample plus a constant 1, `[S, F + 1]`.
+fn actor_features(runner: &OnPolicyRunner, obs: &[f32], s: usize) -> (Vec<f32>, usize) {
+    let layers = runner.model.policy_layers();
+    let hidden = &layers[..layers.len() - 1];
+    let mut h = obs.to_vec();
+    for l in hidden {
+        let mut out = vec![0.0f32; s * l.out_dim];
+        randpol_core::linalg::matmul(
+            &mut out,
+            &h,
+            randpol_core::linalg::Op::N,
+            l.weight,
+            randpol_core::linalg::Op::T,
+            s,
+            l.in_dim,
+            l.out_dim,
+            false,
+        );
+        for row in out.chunks_exact_mut(l.out_dim) {
+            for (o, b) in row.iter_mut().zip(l.bias) {
+                *o = l.activation.map_or(*o + b, |a| a.apply(*o + b));
+            }
+        }
+        h = out;
+    }
+    let f = hidden.last().map_or(runner.storage.obs_dim, |l| l.out_dim);
+    let mut phi = Vec::with_capacity(s * (f + 1));
+    for row in h.chunks_exact(f) {
+        phi.extend_from_slice(row);
+        phi.push(1.0);
+    }
+    (phi, f + 1)
+}
+
+fn cosine(a: &[f64], b: &[f64]) -> f64 {
+    let dot: f64 = a.iter().zip(b).map(|(x, y)| x * y).sum();
+    let na: f64 = a.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let nb: f64 = b.iter().map(|x| x * x).sum::<f64>().sqrt();
+    dot / (na * nb)
+}
+
+/// Prints, per advantage estimator, the cross-half cosine of its readout
+/// gradient with the MLP critic's (see the module docs).
+fn gradient_table(
+    runner: &OnPolicyRunner,
+    rollouts: &[Rollout],
+    fitted: &[(String, Vec<f32>, FeatureMap)],
+    cd: usize,
+) -> Result<()> {
+    let gamma = runner.algo_cfg.gamma as f32;
+    let a = runner.storage.action_dim;
+    // Per rollout: features, and the score factor (a - mu) / sigma^2.
+    let per_rollout: Vec<(Vec<f32>, usize, Vec<f32>)> = rollouts
+        .iter()
+        .map(|r| {
+            let st = &r.storage;
+            let s = st.num_samples();
+            let (phi, f) = actor_features(runner, &st.obs[..s * st.obs_dim], s);
+            let score: Vec<f32> = (0..s * a)
+                .map(|k| (st.actions[k] - st.mu[k]) / (st.sigma[k] * st.sigma[k]))
+                .collect();
+            (phi, f, score)
+        })
+        .collect();
+    // Readout values of a fitted feature critic over `x` rows.
+    let values_of = |map: FeatureMap, sol: &[f32], x: &[f32], n: usize| -> Vec<f32> {
+        let (phi, f) = map.compute(x, n, cd);
+        phi.chunks_exact(f)
+            .map(|row| sol[f] + row.iter().zip(&sol[..f]).map(|(p, b)| p * b).sum::<f32>())
+            .collect()
+    };
+    // Estimator name -> per-rollout (values, last values).
+    let mut estimators: Vec<(String, f32, Vec<(Vec<f32>, Vec<f32>)>)> = Vec::new();
+    for lam in [0.95f32, 1.0] {
+        estimators.push((
+            "trained MLP critic".into(),
+            lam,
+            rollouts
+                .iter()
+                .map(|r| (r.storage.values.clone(), r.last_v.clone()))
+                .collect(),
+        ));
+    }
+    for (name, sol, map) in fitted {
+        let vals: Vec<(Vec<f32>, Vec<f32>)> = rollouts
+            .iter()
+            .map(|r| {
+                let st = &r.storage;
+                let s = st.num_samples();
+                (
+                    values_of(*map, sol, &st.critic_obs[..s * cd], s),
+                    values_of(*map, sol, &r.last_critic_in, st.num_envs),
+                )
+            })
+            .collect();
+        for lam in [0.95f32, 1.0] {
+            estimators.push((name.clone(), lam, vals.clone()));
+        }
+    }
+    for lam in [0.95f32, 1.0] {
+        estimators.push((
+            "no critic (V = 0)".into(),
+            lam,
+            rollouts
+                .iter()
+                .map(|r| {
+                    (
+                        vec![0.0; r.storage.num_samples()],
+                        vec![0.0; r.storage.num_envs],
+                    )
+                })
+                .collect(),
+        ));
+    }
+    // Gradient over the even and the odd envs, summed over rollouts.
+    let gradient = |vals: &[(Vec<f32>, Vec<f32>)], lam: f32| -> [Vec<f64>; 2] {
+        let mut g = [Vec::new(), Vec::new()];
+        for (r, ((phi, f, score), (v, lv))) in rollouts.iter().zip(per_rollout.iter().zip(vals)) {
+            let adv = advantages(r, v, lv, gamma, lam);
+            let n = r.storage.num_envs;
+            for (half, gh) in g.iter_mut().enumerate() {
+                if gh.is_empty() {
+                    *gh = vec![0.0f64; a * f];
+                }
+                for smp in (0..adv.len()).filter(|s| (s % n) % 2 == half) {
+                    let p = &phi[smp * f..(smp + 1) * f];
+                    for j in 0..a {
+                        let u = (adv[smp] * score[smp * a + j]) as f64;
+                        for (o, x) in gh[j * f..(j + 1) * f].iter_mut().zip(p) {
+                            *o += u * *x as f64;
+                        }
+                    }
+                }
+            }
+        }
+        g
+    };
+    let reference = gradient(&estimators[0].2, 0.95);
+    let reference_mc = gradient(&estimators[1].2, 1.0);
+    let cross =
+        |g: &[Vec<f64>; 2], r: &[Vec<f64>; 2]| 0.5 * (cosine(&g[0], &r[1]) + cosine(&g[1], &r[0]));
+    println!();
+    println!(
+        "| advantages from | lambda | cosine with the MLP critic's gradient, lambda 0.95 | same, lambda 1 | between its own halves |"
+    );
+    println!("|---|---|---|---|---|");
+    for (name, lam, vals) in &estimators {
+        let g = gradient(vals, *lam);
+        println!(
+            "| {name} | {lam} | {:.3} | {:.3} | {:.3} |",
+            cross(&g, &reference),
+            cross(&g, &reference_mc),
+            cosine(&g[0], &g[1])
+        );
     }
     Ok(())
 }

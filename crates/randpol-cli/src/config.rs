@@ -54,6 +54,10 @@ pub const PRESETS: &[(&str, &str)] = &[
         include_str!("../../../configs/go2-randpol-flat.toml"),
     ),
     (
+        "go2-randpol-flat-mlp-critic",
+        include_str!("../../../configs/go2-randpol-flat-mlp-critic.toml"),
+    ),
+    (
         "go2-randpol-flat-paper-recipe",
         include_str!("../../../configs/go2-randpol-flat-paper-recipe.toml"),
     ),

@@ -367,8 +367,9 @@ fn the_flat_go2_task_trains_end_to_end_on_mujoco() {
         "algorithm.num_steps_per_env=8",
     ]);
     assert!(ok, "{err}");
-    // RANDPOL's actor readout and std under the preset's MLP critic.
-    assert!(stdout.contains("200,409"), "{stdout}");
+    // RANDPOL: the actor readout (400 x 12 + 12), the std and the critic
+    // readout (401) train.
+    assert!(stdout.contains("5,225"), "{stdout}");
     let csv = std::fs::read_to_string(out.join("metrics.csv")).unwrap();
     let header = csv.lines().next().unwrap();
     assert!(header.contains("Curriculum/lin_vel_x_max"), "{header}");

@@ -148,14 +148,15 @@ fn train_eval_report_on_the_go2_task() {
         let got: f64 = row[col].parse().unwrap();
         assert!((got - want).abs() < 1e-9, "table {got} vs metrics {want}");
     }
-    // go2-randpol-flat trains RANDPOL's actor readout (400 x 12 + 12), the
-    // std (12) and an MLP critic 60-512-256-128-1 (195,585): 200,409
-    // trainable; plus the frozen 45-500-400 features (223,400): 423,809.
+    // go2-randpol-flat is the paper's RANDPOL: the actor readout (400 x 12
+    // + 12), the std (12) and the critic readout (401) train, 5,225; plus
+    // the frozen 45-500-400 (223,400) and 60-500-400 (230,900) features:
+    // 459,525.
     let t2 = std::fs::read_to_string(out.join("table2.md")).unwrap();
     assert!(
-        t2.contains("| RANDPOL (MLP critic) | 2 |")
-            && t2.contains("200,409")
-            && t2.contains("423,809")
+        t2.contains("| RANDPOL | 2 |")
+            && t2.contains("5,225")
+            && t2.contains("459,525")
             && t2.contains("377,241"),
         "{t2}"
     );

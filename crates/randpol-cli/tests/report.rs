@@ -222,7 +222,7 @@ fn randpol_under_a_trained_critic_is_its_own_group() {
     write_run(
         &d,
         &Synth {
-            preset: "go2-randpol-flat",
+            preset: "go2-randpol-flat-mlp-critic",
             ..randpol(0.5)
         },
     );

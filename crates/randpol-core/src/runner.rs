@@ -302,6 +302,12 @@ impl OnPolicyRunner {
         self.refresh_observations(false);
     }
 
+    /// The critic's (normalized) inputs for the envs' current states: what
+    /// the bootstrap value pass after a collection reads.
+    pub fn critic_inputs(&self) -> &[f32] {
+        &self.critic_n
+    }
+
     pub fn steps_per_iteration(&self) -> usize {
         self.storage.num_samples()
     }
