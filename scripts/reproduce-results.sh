@@ -4,7 +4,8 @@
 # - RANDPOL with the paper's recipe (random-feature critic; the
 #   go2-randpol-paper preset's algorithm on the flat task): 200 iterations x
 #   50 steps = 5.1M env steps;
-# - RANDPOL's actor under a trained MLP critic (the go2-randpol-flat preset):
+# - RANDPOL's actor under a trained MLP critic (the go2-randpol-flat-mlp-critic
+#   preset):
 #   400 iterations x 24 steps = 4.9M env steps;
 # - PPO (the go2-ppo-flat preset): 400 iterations x 24 steps = 4.9M env steps.
 # Each seed is evaluated on the fixed command grid (`randpol eval`), then one
@@ -18,9 +19,9 @@ OUT=${OUT:-runs/results}
 SEEDS=${SEEDS:-3}
 $B sweep --preset go2-randpol-flat-paper-recipe --seeds "$SEEDS" --out "$OUT/randpol" \
   --set task.num_envs=512 --set runner.max_iterations=200
-$B sweep --preset go2-randpol-flat --seeds "$SEEDS" --out "$OUT/randpol-mlp-critic" \
+$B sweep --preset go2-randpol-flat-mlp-critic --seeds "$SEEDS" --out "$OUT/randpol-mlp-critic" \
   --set task.num_envs=512 --set runner.max_iterations=400
 $B sweep --preset go2-ppo-flat --seeds "$SEEDS" --out "$OUT/ppo" \
   --set task.num_envs=512 --set runner.max_iterations=400
-$B report "$OUT"/randpol/go2-randpol-flat-paper-recipe-s* "$OUT"/randpol-mlp-critic/go2-randpol-flat-s* \
+$B report "$OUT"/randpol/go2-randpol-flat-paper-recipe-s* "$OUT"/randpol-mlp-critic/go2-randpol-flat-mlp-critic-s* \
   "$OUT"/ppo/go2-ppo-flat-s* --out "${REPORT:-docs/results}"

@@ -325,6 +325,9 @@ impl FeatureMap {
     }
 }
 
+/// Per rollout, a critic's values of every sample and of the states after the last step.
+type RolloutValues = Vec<(Vec<f32>, Vec<f32>)>;
+
 /// One collection's storage (with the MLP critic's values and lambda-0.95
 /// returns) and what its bootstrap pass read.
 struct Rollout {
@@ -415,7 +418,7 @@ fn gradient_table(
             .collect()
     };
     // Estimator name -> per-rollout (values, last values).
-    let mut estimators: Vec<(String, f32, Vec<(Vec<f32>, Vec<f32>)>)> = Vec::new();
+    let mut estimators: Vec<(String, f32, RolloutValues)> = Vec::new();
     for lam in [0.95f32, 1.0] {
         estimators.push((
             "trained MLP critic".into(),
@@ -427,7 +430,7 @@ fn gradient_table(
         ));
     }
     for (name, sol, map) in fitted {
-        let vals: Vec<(Vec<f32>, Vec<f32>)> = rollouts
+        let vals: RolloutValues = rollouts
             .iter()
             .map(|r| {
                 let st = &r.storage;
@@ -458,7 +461,7 @@ fn gradient_table(
         ));
     }
     // Gradient over the even and the odd envs, summed over rollouts.
-    let gradient = |vals: &[(Vec<f32>, Vec<f32>)], lam: f32| -> [Vec<f64>; 2] {
+    let gradient = |vals: &RolloutValues, lam: f32| -> [Vec<f64>; 2] {
         let mut g = [Vec::new(), Vec::new()];
         for (r, ((phi, f, score), (v, lv))) in rollouts.iter().zip(per_rollout.iter().zip(vals)) {
             let adv = advantages(r, v, lv, gamma, lam);

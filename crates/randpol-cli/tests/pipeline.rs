@@ -132,7 +132,7 @@ fn train_eval_report_on_the_go2_task() {
     let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
     let row: Vec<&str> = csv
         .lines()
-        .find(|l| l.starts_with("RANDPOL (MLP critic),"))
+        .find(|l| l.starts_with("RANDPOL,"))
         .unwrap()
         .split(',')
         .collect();

@@ -83,6 +83,8 @@ fn main() {
     for &(i, o) in &[(45usize, 512usize), (512, 256), (256, 128), (128, 12)] {
         let x: Vec<f32> = (0..total * i).map(|j| (j % 7) as f32 * 0.1).collect();
         let wt: Vec<f32> = (0..o * i).map(|j| (j % 5) as f32 * 0.01).collect();
+        // The `[out, in]` weight, as the backward pass multiplies it.
+        let w: Vec<f32> = (0..o * i).map(|j| (j % 3) as f32 * 0.01).collect();
         let dy: Vec<f32> = (0..total * o).map(|j| (j % 3) as f32 * 0.1).collect();
         let fl = 2.0 * (total * i * o) as f64 / 1e9;
         let mut line = format!("{i:>4}->{o:<4}");
@@ -93,7 +95,7 @@ fn main() {
                 let run = || {
                     rayon::scope(|s| {
                         for lane in 0..2 {
-                            let (x, wt, dy) = (&x, &wt, &dy);
+                            let (x, wt, w, dy) = (&x, &wt, &w, &dy);
                             s.spawn(move |_| {
                                 let mut y = vec![0f32; rows * o];
                                 let mut dw = vec![0f32; o * i];
@@ -106,7 +108,7 @@ fn main() {
                                         0 => mm(f, &mut y, xb, false, wt, false, rows, i, o, false),
                                         1 => mm(f, &mut dw, db, true, xb, false, o, rows, i, true),
                                         2 => mm(f, &mut dw, xb, true, db, false, i, rows, o, true),
-                                        _ => mm(f, &mut dx, db, false, wt, true, rows, o, i, false),
+                                        _ => mm(f, &mut dx, db, false, w, false, rows, o, i, false),
                                     }
                                 }
                             });
