@@ -32,10 +32,6 @@ pub struct ConfigSource {
 }
 
 impl ConfigSource {
-    fn is_empty(&self) -> bool {
-        self.preset.is_none() && self.config.is_none() && self.overrides.is_empty()
-    }
-
     /// The resolved config, with `extra` overrides applied after the user's.
     pub fn load(&self, extra: &[String]) -> Result<TrainConfig> {
         let mut overrides = self.overrides.clone();
@@ -63,7 +59,8 @@ pub struct TrainArgs {
     /// Run directory (default runs/<preset>-s<seed>).
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Continue the run in this directory from its newest complete checkpoint.
+    /// Continue the run in this directory from its newest complete checkpoint
+    /// (with `--set runner.max_iterations=N`, up to a new iteration budget).
     #[arg(long, value_name = "RUN_DIR")]
     pub resume: Option<PathBuf>,
     /// Print a summary every this many iterations.
@@ -144,17 +141,33 @@ impl Outcome {
     }
 }
 
+/// The one config key `--resume` accepts a `--set` for.
+const RESUME_OVERRIDABLE: &str = "runner.max_iterations";
+
 pub fn run(args: TrainArgs) -> Result<Outcome> {
     let (cfg, run_dir, resuming) = match &args.resume {
         Some(dir) => {
-            if !args.source.is_empty() {
+            // Everything but the iteration budget is fixed by the run: any
+            // other change would make the resumed run a different one.
+            let extends = |o: &String| {
+                o.split_once('=')
+                    .is_some_and(|(k, _)| k.trim() == RESUME_OVERRIDABLE)
+            };
+            if args.source.preset.is_some()
+                || args.source.config.is_some()
+                || !args.source.overrides.iter().all(extends)
+            {
                 bail!(
-                    "--resume takes its config from {}; drop --preset/--config/--set",
+                    "--resume takes its config from {}; drop --preset/--config/--set (only --set {RESUME_OVERRIDABLE}=N may change, to train the run longer)",
                     dir.display()
                 );
             }
             let path = dir.join("config.toml");
-            let cfg = TrainConfig::load(None, Some(&path), &[])?;
+            let cfg = TrainConfig::load(None, Some(&path), &args.source.overrides)?;
+            if !args.source.overrides.is_empty() {
+                checkpoint::write_atomic(&path, cfg.to_toml().as_bytes())
+                    .with_context(|| format!("cannot write {}", path.display()))?;
+            }
             (cfg, dir.clone(), true)
         }
         None => {

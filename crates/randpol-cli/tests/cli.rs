@@ -121,6 +121,20 @@ fn train_writes_a_run_directory_and_resumes_it() {
     );
     let csv = std::fs::read_to_string(out.join("metrics.csv")).unwrap();
     assert_eq!(csv.lines().count(), 7, "{csv}");
+    // A finished run trains longer under a raised budget, and its
+    // config.toml records the new one; no other key may change on resume.
+    let (ok, _, err) = randpol(&["train", "--resume", o, "--set", "algorithm.lam=0.9"]);
+    assert!(
+        !ok && err.contains("runner.max_iterations") && err.contains("--resume"),
+        "{err}"
+    );
+    let (ok, stdout, err) = randpol(&["train", "--resume", o, "--set", "runner.max_iterations=8"]);
+    assert!(ok, "{err}");
+    assert!(stdout.contains("from iteration 6"), "{stdout}");
+    let csv = std::fs::read_to_string(out.join("metrics.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 9, "{csv}");
+    let cfg = std::fs::read_to_string(out.join("config.toml")).unwrap();
+    assert!(cfg.contains("max_iterations = 8"), "{cfg}");
 }
 
 #[test]
