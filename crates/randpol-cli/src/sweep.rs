@@ -67,8 +67,14 @@ pub fn run(args: SweepArgs) -> Result<i32> {
                     "sweep: seed {seed} stopped at iteration {it}; resuming {}",
                     dir.display()
                 );
+                // The sweep's budget, which may have grown since the seed
+                // stopped; its old evaluation is then out of date.
+                std::fs::remove_file(dir.join("eval.json")).ok();
                 outcome = crate::train::run(TrainArgs {
-                    source: ConfigSource::default(),
+                    source: ConfigSource {
+                        overrides: vec![format!("runner.max_iterations={max_it}")],
+                        ..ConfigSource::default()
+                    },
                     seed: None,
                     out: None,
                     resume: Some(dir.clone()),

@@ -54,10 +54,10 @@ impl ConfigSource {
 pub struct TrainArgs {
     #[command(flatten)]
     pub source: ConfigSource,
-    #[arg(long)]
+    #[arg(long, conflicts_with = "resume")]
     pub seed: Option<u64>,
     /// Run directory (default runs/<preset>-s<seed>).
-    #[arg(long)]
+    #[arg(long, conflicts_with = "resume")]
     pub out: Option<PathBuf>,
     /// Continue the run in this directory from its newest complete checkpoint
     /// (with `--set runner.max_iterations=N`, up to a new iteration budget).
@@ -149,25 +149,26 @@ pub fn run(args: TrainArgs) -> Result<Outcome> {
         Some(dir) => {
             // Everything but the iteration budget is fixed by the run: any
             // other change would make the resumed run a different one.
-            let extends = |o: &String| {
-                o.split_once('=')
-                    .is_some_and(|(k, _)| k.trim() == RESUME_OVERRIDABLE)
+            let path = dir.join("config.toml");
+            let key = |o: &str| o.split_once('=').map_or(o, |(k, _)| k).trim().to_string();
+            let refused = if args.source.preset.is_some() {
+                Some("--preset".to_string())
+            } else if args.source.config.is_some() {
+                Some("--config".to_string())
+            } else {
+                args.source
+                    .overrides
+                    .iter()
+                    .find(|o| key(o) != RESUME_OVERRIDABLE)
+                    .map(|o| format!("--set {o}"))
             };
-            if args.source.preset.is_some()
-                || args.source.config.is_some()
-                || !args.source.overrides.iter().all(extends)
-            {
+            if let Some(flag) = refused {
                 bail!(
-                    "--resume takes its config from {}; drop --preset/--config/--set (only --set {RESUME_OVERRIDABLE}=N may change, to train the run longer)",
-                    dir.display()
+                    "`{flag}` cannot change a resumed run: {} fixes its config (only --set {RESUME_OVERRIDABLE}=N may, to train it longer)",
+                    path.display()
                 );
             }
-            let path = dir.join("config.toml");
             let cfg = TrainConfig::load(None, Some(&path), &args.source.overrides)?;
-            if !args.source.overrides.is_empty() {
-                checkpoint::write_atomic(&path, cfg.to_toml().as_bytes())
-                    .with_context(|| format!("cannot write {}", path.display()))?;
-            }
             (cfg, dir.clone(), true)
         }
         None => {
@@ -235,6 +236,20 @@ pub fn run(args: TrainArgs) -> Result<Outcome> {
                 "{} has no readable checkpoint to resume from",
                 run_dir.display()
             );
+        }
+        if !args.source.overrides.is_empty() {
+            // Only once the run is known to go on, so a refused resume
+            // leaves the run's config as it was.
+            if cfg.runner.max_iterations < runner.iteration {
+                bail!(
+                    "runner.max_iterations = {} is below the iteration {} the run resumes from",
+                    cfg.runner.max_iterations,
+                    runner.iteration
+                );
+            }
+            let path = run_dir.join("config.toml");
+            checkpoint::write_atomic(&path, config_text.as_bytes())
+                .with_context(|| format!("cannot write {}", path.display()))?;
         }
     }
     let mut metrics = MetricsCsv::open(run_dir.join("metrics.csv"), runner.iteration)?;

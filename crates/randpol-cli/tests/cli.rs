@@ -123,10 +123,18 @@ fn train_writes_a_run_directory_and_resumes_it() {
     assert_eq!(csv.lines().count(), 7, "{csv}");
     // A finished run trains longer under a raised budget, and its
     // config.toml records the new one; no other key may change on resume.
+    let before = std::fs::read_to_string(out.join("config.toml")).unwrap();
     let (ok, _, err) = randpol(&["train", "--resume", o, "--set", "algorithm.lam=0.9"]);
     assert!(
-        !ok && err.contains("runner.max_iterations") && err.contains("--resume"),
+        !ok && err.contains("algorithm.lam=0.9") && err.contains("runner.max_iterations"),
         "{err}"
+    );
+    // A budget below the checkpoint is refused and leaves config.toml alone.
+    let (ok, _, err) = randpol(&["train", "--resume", o, "--set", "runner.max_iterations=3"]);
+    assert!(!ok && err.contains("below the iteration 6"), "{err}");
+    assert_eq!(
+        std::fs::read_to_string(out.join("config.toml")).unwrap(),
+        before
     );
     let (ok, stdout, err) = randpol(&["train", "--resume", o, "--set", "runner.max_iterations=8"]);
     assert!(ok, "{err}");

@@ -221,6 +221,24 @@ fn sweep_skips_finished_seeds_and_resumes_an_interrupted_one() {
     let (ok, stdout, err) = sweep(&[]);
     assert!(ok, "{err}");
     assert_eq!(stdout.matches("already finished").count(), 2, "{stdout}");
+    // A larger budget trains both seeds on and evaluates them again.
+    for s in [1, 2] {
+        let d = parent.join(format!("pendulum-randpol-s{s}"));
+        std::fs::write(d.join("eval.json"), "stale").unwrap();
+    }
+    let (ok, stdout, err) = sweep(&["--set", "runner.max_iterations=4"]);
+    assert!(ok, "{err}");
+    assert_eq!(
+        stdout.matches("stopped at iteration 3").count(),
+        2,
+        "{stdout}"
+    );
+    for s in [1, 2] {
+        let d = parent.join(format!("pendulum-randpol-s{s}"));
+        assert!(d.join("checkpoints/model_000004.safetensors").is_file());
+        let eval = std::fs::read_to_string(d.join("eval.json")).unwrap();
+        assert!(eval.contains("mean_reward"), "seed {s}: {eval}");
+    }
 }
 
 /// Parameters of a checkpoint, bit for bit (the safetensors payload after
