@@ -6,24 +6,29 @@
 //! so policy and critic stay fixed), computes the GAE returns the update
 //! would regress on, and fits ridge readouts on random-feature maps of the
 //! stored (normalized) critic observations: RANDPOL's ELU networks at
-//! several widths and init scales, and random Fourier features
-//! cos(w x + b), w ~ N(0, I / bandwidth^2), b ~ U(0, 2 pi). Every fourth env
-//! is held out. The table gives, on the held-out envs, the R^2 of the
-//! returns and the advantage error: the variance of the difference between
-//! a construction's values and the MLP critic's, over the variance of the
-//! MLP critic's advantages (returns minus its values). Near or above 1, a
+//! several widths and init scales, sparse random ELU units (each reading a
+//! few inputs), and random Fourier features cos(w x + b),
+//! w ~ N(0, I / bandwidth^2), b ~ U(0, 2 pi). Every fourth env is held out.
+//! The table gives, on the held-out envs, the R^2 of the returns and the
+//! advantage error: the variance of the difference between a
+//! construction's values and the MLP critic's, over the variance of the MLP
+//! critic's advantages (returns minus its values). Near or above 1, a
 //! critic's advantages are mostly its own error.
 //!
-//!
-//! A second table asks what the update would do with each critic's
-//! advantages: the policy-gradient of the actor readout, `sum_i A_i
+//! A second table asks what a plain policy-gradient step would do with each
+//! critic's advantages: the gradient of the actor readout, `sum_i A_i
 //! (a_i - mu_i) / sigma^2 phi_i^T` (normalized advantages, the actor's frozen
 //! features `phi` plus a bias), summed over the rollouts on the even envs and
-//! on the odd envs separately. Its entry is the cosine between a critic's
-//! gradient on one half and the MLP critic's (lambda 0.95) on the other,
-//! averaged over both pairings: the two halves share no samples, so the MLP
-//! critic's own entry is the ceiling the sampling noise allows, and a critic
-//! whose entry is far below it points the actor elsewhere.
+//! on the odd envs separately. Its entries are the cosine between a
+//! critic's gradient on one half and the MLP critic's (at lambda 0.95, and
+//! at lambda 1) on the other, averaged over both pairings, and the cosine
+//! between a critic's own halves. The halves share no samples, so the MLP
+//! critic's own entry is what sampling noise leaves of a good estimator's
+//! agreement; a critic far below it points the actor elsewhere. Two
+//! approximations: the critics were fitted on three quarters of the envs,
+//! so part of each half is in-sample; and time-outs keep the MLP critic's
+//! `gamma V(s_t)` in their stored reward (the storage holds no truncation
+//! flags), so no estimator here is entirely free of the MLP critic's values.
 //!
 //! `cargo run --release --example critic_probe -- CHECKPOINT [ITERATIONS]`
 
@@ -95,36 +100,53 @@ fn fourier_features(x: &[f32], n: usize, in_dim: usize, f: usize, bandwidth: f64
     out
 }
 
-/// One ELU layer of `f` units, each reading `k` inputs drawn at random:
+/// One ELU layer of units, each reading `k` inputs drawn at random:
 /// `elu(sum_j w_j x_j + b)`, `w ~ N(0, 1)`, `b ~ U(-2, 2)`. A dense random
 /// unit sees any one direction of a 60-dim input at weight ~ 1/sqrt(60);
 /// a sparse one resolves functions of a few inputs (the tracking errors).
-fn sparse_features(x: &[f32], n: usize, in_dim: usize, f: usize, k: usize, seed: u64) -> Vec<f32> {
-    // Constant inputs (unused observation slots) would give constant units.
-    let live: Vec<usize> = (0..in_dim)
-        .filter(|&j| {
-            let first = x[j];
-            x.chunks_exact(in_dim).take(n).any(|r| r[j] != first)
-        })
-        .collect();
-    let mut rng = stream(seed, Stream::FrozenFeatures);
-    let units: Vec<(Vec<(usize, f32)>, f32)> = (0..f)
-        .map(|_| {
-            let taps = rand::seq::index::sample(&mut rng, live.len(), k)
-                .into_iter()
-                .map(|j| (live[j], rng.sample::<f64, _>(StandardNormal) as f32))
-                .collect();
-            (taps, rng.random_range(-2.0f32..2.0))
-        })
-        .collect();
-    let act = Activation::Elu;
-    let mut out = vec![0.0f32; n * f];
-    for (row, xr) in out.chunks_exact_mut(f).zip(x.chunks_exact(in_dim)) {
-        for (o, (taps, b)) in row.iter_mut().zip(&units) {
-            *o = act.apply(taps.iter().map(|&(j, w)| w * xr[j]).sum::<f32>() + b);
-        }
+struct SparseUnits {
+    in_dim: usize,
+    units: Vec<(Vec<(usize, f32)>, f32)>,
+}
+
+impl SparseUnits {
+    /// Draws `f` units over the inputs that vary in `x` (`n` rows): a
+    /// constant input (an unused observation slot) would give constant units.
+    fn draw(x: &[f32], n: usize, in_dim: usize, f: usize, k: usize, seed: u64) -> Self {
+        let live: Vec<usize> = (0..in_dim)
+            .filter(|&j| {
+                let first = x[j];
+                x.chunks_exact(in_dim).take(n).any(|r| r[j] != first)
+            })
+            .collect();
+        let mut rng = stream(seed, Stream::FrozenFeatures);
+        let units = (0..f)
+            .map(|_| {
+                let taps = rand::seq::index::sample(&mut rng, live.len(), k)
+                    .into_iter()
+                    .map(|j| (live[j], rng.sample::<f64, _>(StandardNormal) as f32))
+                    .collect();
+                (taps, rng.random_range(-2.0f32..2.0))
+            })
+            .collect();
+        Self { in_dim, units }
     }
-    out
+
+    fn dim(&self) -> usize {
+        self.units.len()
+    }
+
+    fn apply(&self, x: &[f32], n: usize) -> Vec<f32> {
+        let f = self.dim();
+        let act = Activation::Elu;
+        let mut out = vec![0.0f32; n * f];
+        for (row, xr) in out.chunks_exact_mut(f).zip(x.chunks_exact(self.in_dim)) {
+            for (o, (taps, b)) in row.iter_mut().zip(&self.units) {
+                *o = act.apply(taps.iter().map(|&(j, w)| w * xr[j]).sum::<f32>() + b);
+            }
+        }
+        out
+    }
 }
 
 fn variance(x: impl Iterator<Item = f64> + Clone) -> f64 {
@@ -210,7 +232,9 @@ fn main() -> Result<()> {
     println!("|---|---|---|");
     report("the trained MLP critic's values", &v_test);
 
-    let mut fits: Vec<(String, Vec<f32>, usize)> = Vec::new();
+    // Name, features of every sample, their width, and (for the ones the
+    // gradient table uses) how to compute them on other rows.
+    let mut fits: Vec<(String, Vec<f32>, usize, Option<FeatureMap>)> = Vec::new();
     let constructions: Vec<(Vec<usize>, f32)> = vec![
         (vec![500, 400], 1.0),
         (vec![500, 400], 3.0),
@@ -227,7 +251,8 @@ fn main() -> Result<()> {
                 .collect::<Vec<_>>()
                 .join("-")
         );
-        fits.push((name, features(&net, &w, &x, s, cd), net.out_dim()));
+        let map = (scale == 1.0).then(|| FeatureMap::Dense(widths.clone()));
+        fits.push((name, features(&net, &w, &x, s, cd), net.out_dim(), map));
     }
     // The paper's features plus every product of two of the first 12 critic
     // inputs (base linear and angular velocity, gravity, command): the
@@ -251,13 +276,16 @@ fn main() -> Result<()> {
             ),
             phi,
             f,
+            None,
         ));
     }
     for (f, k) in [(2000, 1), (2000, 2), (2000, 3), (4000, 2)] {
+        let units = std::sync::Arc::new(SparseUnits::draw(&x, s, cd, f, k, 1));
         fits.push((
             format!("sparse random ELU features, {f} units of {k} inputs, ridge"),
-            sparse_features(&x, s, cd, f, k, 1),
+            units.apply(&x, s),
             f,
+            (k == 2).then_some(FeatureMap::Sparse(units)),
         ));
     }
     for bw in [2.0, 4.0, 8.0] {
@@ -265,10 +293,11 @@ fn main() -> Result<()> {
             format!("random Fourier features, 2000, bandwidth {bw}, ridge"),
             fourier_features(&x, s, cd, 2000, bw),
             2000,
+            None,
         ));
     }
     let mut fitted: Vec<(String, Vec<f32>, FeatureMap)> = Vec::new();
-    for (name, phi, f) in fits {
+    for (name, phi, f, map) in fits {
         let phi_train: Vec<f32> = train
             .iter()
             .flat_map(|&r| phi[r * f..(r + 1) * f].iter().copied())
@@ -288,17 +317,6 @@ fn main() -> Result<()> {
             })
             .collect();
         report(&name, &pred);
-        let map = if name.contains("60-500-400, init scale 1") {
-            Some(FeatureMap::Dense(&[500, 400]))
-        } else if name.contains("500-2000") {
-            Some(FeatureMap::Dense(&[500, 2000]))
-        } else if name.contains("2000 units of 2") {
-            Some(FeatureMap::Sparse(2000, 2))
-        } else if name.contains("4000 units of 2") {
-            Some(FeatureMap::Sparse(4000, 2))
-        } else {
-            None
-        };
         if let Some(map) = map {
             fitted.push((name, sol, map));
         }
@@ -307,20 +325,22 @@ fn main() -> Result<()> {
 }
 
 /// How to recompute a fitted construction's features for the gradient table.
-#[derive(Clone, Copy)]
+#[derive(Clone)]
 enum FeatureMap {
-    Dense(&'static [usize]),
-    Sparse(usize, usize),
+    /// A frozen ELU network of these widths at init scale 1.
+    Dense(Vec<usize>),
+    /// The very units the readout was fitted on.
+    Sparse(std::sync::Arc<SparseUnits>),
 }
 
 impl FeatureMap {
-    fn compute(self, x: &[f32], n: usize, cd: usize) -> (Vec<f32>, usize) {
+    fn compute(&self, x: &[f32], n: usize, cd: usize) -> (Vec<f32>, usize) {
         match self {
             FeatureMap::Dense(widths) => {
                 let (net, w) = feature_map(cd, widths, 1.0, 1);
                 (features(&net, &w, x, n, cd), net.out_dim())
             }
-            FeatureMap::Sparse(f, k) => (sparse_features(x, n, cd, f, k, 1), f),
+            FeatureMap::Sparse(units) => (units.apply(x, n), units.dim()),
         }
     }
 }
@@ -328,7 +348,7 @@ impl FeatureMap {
 /// Per rollout, a critic's values of every sample and of the states after the last step.
 type RolloutValues = Vec<(Vec<f32>, Vec<f32>)>;
 
-/// One collection's storage (with the MLP critic's values and lambda-0.95
+/// One collection's storage (with the MLP critic's values and the checkpoint's lambda
 /// returns) and what its bootstrap pass read.
 struct Rollout {
     storage: randpol_core::storage::RolloutStorage,
@@ -411,7 +431,7 @@ fn gradient_table(
         })
         .collect();
     // Readout values of a fitted feature critic over `x` rows.
-    let values_of = |map: FeatureMap, sol: &[f32], x: &[f32], n: usize| -> Vec<f32> {
+    let values_of = |map: &FeatureMap, sol: &[f32], x: &[f32], n: usize| -> Vec<f32> {
         let (phi, f) = map.compute(x, n, cd);
         phi.chunks_exact(f)
             .map(|row| sol[f] + row.iter().zip(&sol[..f]).map(|(p, b)| p * b).sum::<f32>())
@@ -436,8 +456,8 @@ fn gradient_table(
                 let st = &r.storage;
                 let s = st.num_samples();
                 (
-                    values_of(*map, sol, &st.critic_obs[..s * cd], s),
-                    values_of(*map, sol, &r.last_critic_in, st.num_envs),
+                    values_of(map, sol, &st.critic_obs[..s * cd], s),
+                    values_of(map, sol, &r.last_critic_in, st.num_envs),
                 )
             })
             .collect();

@@ -210,6 +210,25 @@ pub struct Run {
     pub metrics: Metrics,
     /// `eval.json`'s values in [`TABLE1_METRICS`] order, when the file parses.
     pub eval: Option<[Option<f64>; 5]>,
+    /// Every `algorithm.*` and `model.*` setting, `key = value`, sorted: what
+    /// runs of one method must share for their seeds to be pooled.
+    pub recipe: Vec<(String, String)>,
+}
+
+/// The `algorithm` and `model` tables of a config as sorted `key = value` pairs.
+fn recipe_of(cfg: &TrainConfig) -> Vec<(String, String)> {
+    let mut out = Vec::new();
+    if let Ok(t) = cfg.to_toml().parse::<toml::Table>() {
+        for section in ["algorithm", "model"] {
+            if let Some(toml::Value::Table(st)) = t.get(section) {
+                for (k, v) in st {
+                    out.push((format!("{section}.{k}"), v.to_string()));
+                }
+            }
+        }
+    }
+    out.sort();
+    out
 }
 
 impl Run {
@@ -235,6 +254,7 @@ impl Run {
             size: cfg.model_size(),
             metrics: Metrics::read(&metrics)?,
             eval: read_eval(&dir.join("eval.json")),
+            recipe: recipe_of(&cfg),
         })
     }
 
@@ -481,6 +501,31 @@ pub fn t_975(df: usize) -> f64 {
 pub struct Report {
     /// RANDPOL first, then PPO; algorithms without runs are left out.
     pub groups: Vec<Group>,
+}
+
+impl Group {
+    /// The settings on which this group's runs disagree (empty when they
+    /// are seeds of one recipe).
+    pub fn differing_settings(&self) -> Vec<String> {
+        let first = &self.runs[0].recipe;
+        let mut keys: Vec<String> = first
+            .iter()
+            .filter(|(k, v)| {
+                self.runs[1..]
+                    .iter()
+                    .any(|r| r.recipe.iter().find(|(k2, _)| k2 == k).map(|(_, v2)| v2) != Some(v))
+            })
+            .map(|(k, _)| k.clone())
+            .collect();
+        for r in &self.runs[1..] {
+            for (k, _) in &r.recipe {
+                if !first.iter().any(|(k1, _)| k1 == k) && !keys.contains(k) {
+                    keys.push(k.clone());
+                }
+            }
+        }
+        keys
+    }
 }
 
 /// A table in two renderings: rounded for Markdown, full precision for CSV.
@@ -824,6 +869,16 @@ pub fn run(args: ReportArgs) -> Result<()> {
         .unwrap_or_else(|| default_out_dir(&args.run_dirs));
     let console = report.write(&out)?;
     print!("{console}");
+    for g in &report.groups {
+        let keys = g.differing_settings();
+        if !keys.is_empty() {
+            eprintln!(
+                "warning: the {} rows pool runs trained with different settings ({}); pass one recipe's seeds per report to compare recipes",
+                g.label(),
+                keys.join(", ")
+            );
+        }
+    }
     println!(
         "wrote table1, table2{} (.md, .csv) and reward.png, track_lin_vel.png, track_ang_vel.png, curriculum.png to {}",
         if report.eval_table().is_some() {

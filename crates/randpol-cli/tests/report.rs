@@ -235,6 +235,49 @@ fn randpol_under_a_trained_critic_is_its_own_group() {
 }
 
 #[test]
+fn a_group_of_two_recipes_names_the_settings_they_differ_in() {
+    let root = common::temp_dir("report-recipes");
+    let dirs = make_runs(&root);
+    let report = Report::load(&dirs).unwrap();
+    // Seeds of one preset per method: nothing to warn about.
+    assert!(
+        report
+            .groups
+            .iter()
+            .all(|g| g.differing_settings().is_empty()),
+        "{:?}",
+        report
+            .groups
+            .iter()
+            .map(|g| g.differing_settings())
+            .collect::<Vec<_>>()
+    );
+    // The paper's RANDPOL and the lambda-1 flat preset are both "RANDPOL".
+    let d = root.join("runs").join("randpol-lambda1-s1");
+    write_run(
+        &d,
+        &Synth {
+            preset: "go2-randpol-flat",
+            ..randpol(0.5)
+        },
+    );
+    let mut dirs = dirs;
+    dirs.push(d);
+    let report = Report::load(&dirs).unwrap();
+    let rp = &report.groups[0];
+    assert_eq!((rp.label(), rp.runs.len()), ("RANDPOL", 3));
+    let keys = rp.differing_settings();
+    for k in [
+        "algorithm.lam",
+        "algorithm.num_steps_per_env",
+        "algorithm.actor_step",
+    ] {
+        assert!(keys.iter().any(|x| x == k), "{k} missing from {keys:?}");
+    }
+    assert!(!keys.iter().any(|x| x == "model.actor_hidden"), "{keys:?}");
+}
+
+#[test]
 fn table1_pools_the_last_100_episodes_and_takes_std_across_seeds() {
     let root = common::temp_dir("report-table1");
     let report = Report::load(&make_runs(&root)).unwrap();
