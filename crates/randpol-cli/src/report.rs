@@ -20,7 +20,7 @@ use clap::Args;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use randpol_core::config::{AlgorithmKind, RandpolCritic};
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
 use std::path::{Component, Path, PathBuf};
 use std::sync::OnceLock;
@@ -210,24 +210,23 @@ pub struct Run {
     pub metrics: Metrics,
     /// `eval.json`'s values in [`TABLE1_METRICS`] order, when the file parses.
     pub eval: Option<[Option<f64>; 5]>,
-    /// Every `algorithm.*` and `model.*` setting, `key = value`, sorted: what
-    /// runs of one method must share for their seeds to be pooled.
-    pub recipe: Vec<(String, String)>,
+    /// Every `algorithm.*` and `model.*` setting, key to value: what runs
+    /// of one method must share for their seeds to be pooled.
+    pub recipe: BTreeMap<String, String>,
 }
 
-/// The `algorithm` and `model` tables of a config as sorted `key = value` pairs.
-fn recipe_of(cfg: &TrainConfig) -> Vec<(String, String)> {
-    let mut out = Vec::new();
+/// The `algorithm` and `model` tables of a config, `section.key` to value.
+fn recipe_of(cfg: &TrainConfig) -> BTreeMap<String, String> {
+    let mut out = BTreeMap::new();
     if let Ok(t) = cfg.to_toml().parse::<toml::Table>() {
         for section in ["algorithm", "model"] {
             if let Some(toml::Value::Table(st)) = t.get(section) {
                 for (k, v) in st {
-                    out.push((format!("{section}.{k}"), v.to_string()));
+                    out.insert(format!("{section}.{k}"), v.to_string());
                 }
             }
         }
     }
-    out.sort();
     out
 }
 
@@ -508,23 +507,15 @@ impl Group {
     /// are seeds of one recipe).
     pub fn differing_settings(&self) -> Vec<String> {
         let first = &self.runs[0].recipe;
-        let mut keys: Vec<String> = first
-            .iter()
-            .filter(|(k, v)| {
-                self.runs[1..]
-                    .iter()
-                    .any(|r| r.recipe.iter().find(|(k2, _)| k2 == k).map(|(_, v2)| v2) != Some(v))
-            })
-            .map(|(k, _)| k.clone())
-            .collect();
+        let mut keys = BTreeSet::new();
         for r in &self.runs[1..] {
-            for (k, _) in &r.recipe {
-                if !first.iter().any(|(k1, _)| k1 == k) && !keys.contains(k) {
-                    keys.push(k.clone());
+            for k in first.keys().chain(r.recipe.keys()) {
+                if first.get(k) != r.recipe.get(k) {
+                    keys.insert(k.clone());
                 }
             }
         }
-        keys
+        keys.into_iter().collect()
     }
 }
 
