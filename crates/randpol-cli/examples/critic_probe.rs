@@ -43,6 +43,7 @@ use randpol_core::nn::{Activation, Mlp, MlpWorkspace};
 use randpol_core::params::ParamLayout;
 use randpol_core::rng::{Stream, stream};
 use randpol_core::runner::OnPolicyRunner;
+use randpol_core::storage::RolloutStorage;
 use std::path::PathBuf;
 
 /// Rows per forward pass of a feature map.
@@ -251,15 +252,16 @@ fn main() -> Result<()> {
                 .collect::<Vec<_>>()
                 .join("-")
         );
-        let map = (scale == 1.0).then(|| FeatureMap::Dense(widths.clone()));
-        fits.push((name, features(&net, &w, &x, s, cd), net.out_dim(), map));
+        let (phi, f) = (features(&net, &w, &x, s, cd), net.out_dim());
+        let map = (scale == 1.0).then(|| FeatureMap::Dense(std::sync::Arc::new((net, w))));
+        fits.push((name, phi, f, map));
     }
     // The paper's features plus every product of two of the first 12 critic
     // inputs (base linear and angular velocity, gravity, command): the
     // tracking rewards are quadratic in these.
     {
-        let (net, w) = feature_map(cd, &[500, 400], 1.0, 1);
-        let base = features(&net, &w, &x, s, cd);
+        // The first construction above is the paper's.
+        let base = &fits[0].1;
         let q = 12;
         let pairs: Vec<(usize, usize)> = (0..q).flat_map(|i| (i..q).map(move |j| (i, j))).collect();
         let f = 400 + pairs.len();
@@ -327,8 +329,8 @@ fn main() -> Result<()> {
 /// How to recompute a fitted construction's features for the gradient table.
 #[derive(Clone)]
 enum FeatureMap {
-    /// A frozen ELU network of these widths at init scale 1.
-    Dense(Vec<usize>),
+    /// The frozen ELU network (and its weights) the readout was fitted on.
+    Dense(std::sync::Arc<(Mlp, Vec<f32>)>),
     /// The very units the readout was fitted on.
     Sparse(std::sync::Arc<SparseUnits>),
 }
@@ -336,9 +338,9 @@ enum FeatureMap {
 impl FeatureMap {
     fn compute(&self, x: &[f32], n: usize, cd: usize) -> (Vec<f32>, usize) {
         match self {
-            FeatureMap::Dense(widths) => {
-                let (net, w) = feature_map(cd, widths, 1.0, 1);
-                (features(&net, &w, x, n, cd), net.out_dim())
+            FeatureMap::Dense(nw) => {
+                let (net, w) = &**nw;
+                (features(net, w, x, n, cd), net.out_dim())
             }
             FeatureMap::Sparse(units) => (units.apply(x, n), units.dim()),
         }
@@ -351,7 +353,7 @@ type RolloutValues = Vec<(Vec<f32>, Vec<f32>)>;
 /// One collection's storage (with the MLP critic's values and the checkpoint's lambda
 /// returns) and what its bootstrap pass read.
 struct Rollout {
-    storage: randpol_core::storage::RolloutStorage,
+    storage: RolloutStorage,
     last_critic_in: Vec<f32>,
     last_v: Vec<f32>,
 }
@@ -359,7 +361,11 @@ struct Rollout {
 /// Normalized GAE advantages of `r` with `values` / `last_values` in place
 /// of the MLP critic's, through the storage's own GAE pass.
 fn advantages(r: &Rollout, values: &[f32], last_values: &[f32], gamma: f32, lam: f32) -> Vec<f32> {
-    let mut st = r.storage.clone();
+    // GAE reads only rewards, dones and values: no copy of the observations.
+    let src = &r.storage;
+    let mut st = RolloutStorage::new(src.num_envs, src.num_steps, 0, 0, 0, false);
+    st.rewards.copy_from_slice(&src.rewards);
+    st.dones.copy_from_slice(&src.dones);
     st.values.copy_from_slice(values);
     st.compute_returns(last_values, gamma, lam);
     st.normalize_advantages();

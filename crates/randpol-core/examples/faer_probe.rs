@@ -1,9 +1,11 @@
-//! Single-threaded GEMM speed of the `gemm` crate against faer's matmul
+//! Single-threaded GEMM speed of the `gemm` crate (through `linalg::matmul_serial`,
+//! as `Mlp` calls it) against faer's matmul
 //! (private-gemm-x86 kernels on AVX-512) for the PPO layers' block products,
 //! two lanes in parallel as `Mlp` runs them:
 //! `cargo run --release -p randpol-core --example faer_probe -- [ROWS]`.
 use faer::linalg::matmul::matmul;
 use faer::{Accum, MatMut, MatRef, Par};
+use randpol_core::linalg::{Op, matmul_serial};
 use std::time::Instant;
 
 /// Row-major `[rows, cols]` at `p` (transposed: `[cols, rows]` stored).
@@ -44,31 +46,8 @@ fn mm(
             Par::Seq,
         );
     } else {
-        let (a_rs, a_cs) = if ta { (1, m as isize) } else { (k as isize, 1) };
-        let (b_rs, b_cs) = if tb { (1, k as isize) } else { (n as isize, 1) };
-        unsafe {
-            gemm::gemm(
-                m,
-                n,
-                k,
-                c.as_mut_ptr(),
-                1,
-                n as isize,
-                acc,
-                a.as_ptr(),
-                a_cs,
-                a_rs,
-                b.as_ptr(),
-                b_cs,
-                b_rs,
-                1.0f32,
-                1.0f32,
-                false,
-                false,
-                false,
-                gemm::Parallelism::None,
-            );
-        }
+        let op = |t: bool| if t { Op::T } else { Op::N };
+        matmul_serial(c, a, op(ta), b, op(tb), m, k, n, acc);
     }
 }
 
