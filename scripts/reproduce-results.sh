@@ -17,11 +17,11 @@ make build
 B=./target/release/randpol
 OUT=${OUT:-runs/results}
 SEEDS=${SEEDS:-3}
-$B sweep --preset go2-randpol-flat-paper-recipe --seeds "$SEEDS" --out "$OUT/randpol" \
+$B sweep --preset go2-randpol-flat-spec-text --seeds "$SEEDS" --out "$OUT/randpol" \
   --set task.num_envs=512 --set runner.max_iterations=200
 $B sweep --preset go2-randpol-flat-mlp-critic --seeds "$SEEDS" --out "$OUT/randpol-mlp-critic" \
   --set task.num_envs=512 --set runner.max_iterations=400
 $B sweep --preset go2-ppo-flat --seeds "$SEEDS" --out "$OUT/ppo" \
   --set task.num_envs=512 --set runner.max_iterations=400
-$B report "$OUT"/randpol/go2-randpol-flat-paper-recipe-s* "$OUT"/randpol-mlp-critic/go2-randpol-flat-mlp-critic-s* \
+$B report "$OUT"/randpol/go2-randpol-flat-spec-text-s* "$OUT"/randpol-mlp-critic/go2-randpol-flat-mlp-critic-s* \
   "$OUT"/ppo/go2-ppo-flat-s* --out "${REPORT:-docs/results}"

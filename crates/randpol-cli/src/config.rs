@@ -40,6 +40,14 @@ pub const PRESETS: &[(&str, &str)] = &[
         "go2-randpol-paper",
         include_str!("../../../configs/go2-randpol-paper.toml"),
     ),
+    (
+        "go2-randpol-paper-flat",
+        include_str!("../../../configs/go2-randpol-paper-flat.toml"),
+    ),
+    (
+        "go2-randpol-paper-rough",
+        include_str!("../../../configs/go2-randpol-paper-rough.toml"),
+    ),
     ("go2-ppo", include_str!("../../../configs/go2-ppo.toml")),
     (
         "go2-randpol",
@@ -58,8 +66,8 @@ pub const PRESETS: &[(&str, &str)] = &[
         include_str!("../../../configs/go2-randpol-flat-mlp-critic.toml"),
     ),
     (
-        "go2-randpol-flat-paper-recipe",
-        include_str!("../../../configs/go2-randpol-flat-paper-recipe.toml"),
+        "go2-randpol-flat-spec-text",
+        include_str!("../../../configs/go2-randpol-flat-spec-text.toml"),
     ),
 ];
 

@@ -83,6 +83,21 @@ fn exported_onnx_gives_the_checkpoint_actions_for_ppo_and_randpol() {
         "pendulum-randpol",
         &["runner.max_iterations=2"],
     );
+    // The RANDPOL authors' construction: a linear feature layer, zero
+    // biases, a log-std, and the sqrt(var + 1e-8) normalizer with a clip
+    // small enough that the test inputs reach it.
+    export_matches(
+        "export-randpol-reference",
+        "pendulum-randpol",
+        &[
+            "runner.max_iterations=2",
+            "model.feature_output_activation=false",
+            "model.feature_bias_init=\"zero\"",
+            "model.std_parametrization=\"log\"",
+            "algorithm.obs_normalizer=\"running_mean_std\"",
+            "algorithm.obs_norm_clip=0.5",
+        ],
+    );
 }
 
 #[test]

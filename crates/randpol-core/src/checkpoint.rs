@@ -491,7 +491,7 @@ pub fn load_policy(
                 path,
                 &st,
                 "obs_normalizer",
-                &EmpiricalNormalizer::new(obs_dim),
+                &EmpiricalNormalizer::with_style(obs_dim, algo.obs_normalizer, algo.obs_norm_clip),
                 state.obs_normalizer_count,
             )
         })

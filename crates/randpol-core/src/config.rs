@@ -14,11 +14,59 @@ pub enum AlgorithmKind {
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
+#[serde(rename_all = "snake_case")]
 pub enum Schedule {
     Fixed,
-    /// rsl_rl's adaptive-KL learning rate.
+    /// rsl_rl's adaptive-KL learning rate (per minibatch, /1.5 or x1.5).
     Adaptive,
+    /// The RANDPOL authors' rule: once per update, on the mean KL of the
+    /// minibatches run, x`lr_scale_down` above `kl_threshold`, x`lr_scale_up`
+    /// below half of it, within [`lr_min`, `learning_rate`]: it starts at its
+    /// cap and can only fall below it and creep back.
+    KlCapped,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum KlEstimator {
+    /// The closed-form KL between the old and new Gaussians (rsl_rl's).
+    #[default]
+    Analytic,
+    /// The sample estimate `mean(r - 1 - ln r)` of the minibatch's
+    /// probability ratios before the step (the RANDPOL authors' "k3").
+    Sample,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Shuffle {
+    /// One permutation per update, replayed by every epoch (rsl_rl's).
+    #[default]
+    OncePerUpdate,
+    /// A fresh permutation every epoch (the RANDPOL authors' code).
+    EveryEpoch,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum RidgeScale {
+    /// `ridge_lambda` times the mean squared feature: scale-free.
+    #[default]
+    Relative,
+    /// `ridge_lambda` added as is to the diagonal of `X^T X` (the RANDPOL
+    /// authors' fit; at 10^5 samples it is almost plain least squares).
+    Absolute,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ObsNormalizerStyle {
+    /// rsl_rl's `(x - mean) / (std + 0.01)`.
+    #[default]
+    RslRl,
+    /// `(x - mean) / sqrt(var + 1e-8)` (gym's and the RANDPOL authors'
+    /// `RunningMeanStd`).
+    RunningMeanStd,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -98,6 +146,35 @@ pub struct AlgorithmConfig {
     /// perturbation lasts long enough (0.9: about 0.2 s at 50 Hz) to move
     /// the robot instead of being filtered out by the PD loop.
     pub exploration_correlation: f64,
+    /// `schedule = "kl_capped"`: the KL above which the learning rate is
+    /// halved (and, with `kl_early_stop`, the update stops).
+    pub kl_threshold: f64,
+    pub lr_scale_down: f64,
+    pub lr_scale_up: f64,
+    /// `schedule = "kl_capped"`: the floor; `learning_rate` is the cap.
+    pub lr_min: f64,
+    /// Leave every epoch as soon as a minibatch's KL (before its step, which
+    /// is still applied) exceeds `kl_threshold`.
+    pub kl_early_stop: bool,
+    /// Which KL the schedule and the early stop read.
+    pub kl_estimator: KlEstimator,
+    pub shuffle: Shuffle,
+    /// `critic_fit = "ridge"`: how `ridge_lambda` is scaled.
+    pub ridge_scale: RidgeScale,
+    /// `critic_fit = "ridge"`: fit the z-scored returns (mean 0, unbiased
+    /// std 1), then map the solution back.
+    pub ridge_standardize_returns: bool,
+    /// `critic_fit = "ridge"`: weight of the new fit in the readout,
+    /// `w <- (1 - tau) w + tau w_fit` (1 = replace it).
+    pub critic_ema: f64,
+    pub obs_normalizer: ObsNormalizerStyle,
+    /// Clip normalized observations to +/- this (absent: no clip).
+    pub obs_norm_clip: Option<f64>,
+    /// Restart each env's discounted return at its episode's end (rsl_rl
+    /// never does; the RANDPOL authors' code does).
+    pub reward_norm_reset_on_done: bool,
+    /// Clip normalized rewards to +/- this (absent: no clip).
+    pub reward_norm_clip: Option<f64>,
 }
 
 /// Bounds of the natural step size under the adaptive-KL rule.
@@ -130,6 +207,20 @@ impl Default for AlgorithmConfig {
             natural_damping: 0.1,
             natural_learning_rate: 0.05,
             exploration_correlation: 0.0,
+            kl_threshold: 0.02,
+            lr_scale_down: 0.5,
+            lr_scale_up: 1.02,
+            lr_min: 3e-5,
+            kl_early_stop: false,
+            kl_estimator: KlEstimator::Analytic,
+            shuffle: Shuffle::OncePerUpdate,
+            ridge_scale: RidgeScale::Relative,
+            ridge_standardize_returns: false,
+            critic_ema: 1.0,
+            obs_normalizer: ObsNormalizerStyle::RslRl,
+            obs_norm_clip: None,
+            reward_norm_reset_on_done: false,
+            reward_norm_clip: None,
         }
     }
 }
@@ -152,6 +243,50 @@ pub struct ModelConfig {
     pub critic_feature_init_scale: Option<f64>,
     /// RANDPOL: the critic's construction.
     pub randpol_critic: RandpolCritic,
+    /// RANDPOL: whether the last frozen layer (the features) is followed by
+    /// the activation. The RANDPOL authors' features are a fixed linear map
+    /// of the previous layer's activated units (false).
+    pub feature_output_activation: bool,
+    /// RANDPOL: how the frozen biases are drawn.
+    pub feature_bias_init: BiasInit,
+    /// RANDPOL: how the actor and critic readouts start.
+    pub readout_init: ReadoutInit,
+    /// How the policy's std is held as a trainable tensor.
+    pub std_parametrization: StdParametrization,
+    /// `std_parametrization = "log"`: after every optimizer step (and at
+    /// construction and load) the log-std is clamped to
+    /// [ln `min_std`, `max_log_std`].
+    pub min_std: f64,
+    pub max_log_std: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum BiasInit {
+    /// U[-s/sqrt(fan_in), s/sqrt(fan_in)], like the weights.
+    #[default]
+    Uniform,
+    Zero,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ReadoutInit {
+    /// PyTorch's `nn.Linear` default, U[-1/sqrt(fan_in), 1/sqrt(fan_in)].
+    #[default]
+    Uniform,
+    /// Zero weights and bias: mean action 0 and value 0 at the start.
+    Zero,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum StdParametrization {
+    /// The std itself (rsl_rl's `noise_std_type = "scalar"`), floored at 1e-6.
+    #[default]
+    Direct,
+    /// Its logarithm (tensor `log_std`), clamped after every step.
+    Log,
 }
 
 impl Default for ModelConfig {
@@ -165,6 +300,12 @@ impl Default for ModelConfig {
             feature_init_scale: 1.0,
             critic_feature_init_scale: None,
             randpol_critic: RandpolCritic::RandomFeatures,
+            feature_output_activation: true,
+            feature_bias_init: BiasInit::Uniform,
+            readout_init: ReadoutInit::Uniform,
+            std_parametrization: StdParametrization::Direct,
+            min_std: 0.2,
+            max_log_std: 2.0,
         }
     }
 }
@@ -293,6 +434,42 @@ impl AlgorithmConfig {
             ),
         )?;
         check(
+            self.kl_threshold > 0.0,
+            &k("kl_threshold"),
+            self.kl_threshold,
+            "a number > 0",
+        )?;
+        check(
+            self.lr_scale_down > 0.0 && self.lr_scale_down <= 1.0,
+            &k("lr_scale_down"),
+            self.lr_scale_down,
+            "a number in (0, 1]",
+        )?;
+        check(
+            self.lr_scale_up >= 1.0,
+            &k("lr_scale_up"),
+            self.lr_scale_up,
+            "a number >= 1",
+        )?;
+        check(
+            self.lr_min > 0.0 && self.lr_min <= self.learning_rate,
+            &k("lr_min"),
+            self.lr_min,
+            "a number in (0, learning_rate]",
+        )?;
+        check(
+            self.critic_ema > 0.0 && self.critic_ema <= 1.0,
+            &k("critic_ema"),
+            self.critic_ema,
+            "a number in (0, 1]",
+        )?;
+        if let Some(c) = self.obs_norm_clip {
+            check(c > 0.0, &k("obs_norm_clip"), c, "a number > 0")?;
+        }
+        if let Some(c) = self.reward_norm_clip {
+            check(c > 0.0, &k("reward_norm_clip"), c, "a number > 0")?;
+        }
+        check(
             !(self.kind == AlgorithmKind::Ppo && self.actor_step == ActorStep::Natural),
             &k("actor_step"),
             "\"natural\"",
@@ -341,6 +518,20 @@ impl ModelConfig {
             self.feature_init_scale,
             "a number > 0",
         )?;
+        if self.std_parametrization == StdParametrization::Log {
+            check(
+                self.min_std > 0.0 && self.min_std.ln() < self.max_log_std,
+                &k("min_std"),
+                self.min_std,
+                "a number > 0 with ln(min_std) < max_log_std",
+            )?;
+            check(
+                self.init_std.ln() <= self.max_log_std,
+                &k("init_std"),
+                self.init_std,
+                "at most exp(max_log_std)",
+            )?;
+        }
         if let Some(s) = self.critic_feature_init_scale {
             check(s > 0.0, &k("critic_feature_init_scale"), s, "a number > 0")?;
         }

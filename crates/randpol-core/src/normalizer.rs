@@ -1,10 +1,14 @@
-//! Observation and reward normalization with rsl_rl's semantics.
+//! Observation and reward normalization with rsl_rl's semantics, and the
+//! RANDPOL authors' variants as options.
 
+use crate::config::ObsNormalizerStyle;
 use serde::{Deserialize, Serialize};
 
 /// rsl_rl's `EmpiricalNormalization`: the exact running mean and population
 /// variance of everything seen (batches pooled across envs), applied as
-/// `(x - mean) / (std + eps)` with `eps = 0.01` added to the std.
+/// `(x - mean) / (std + eps)` with `eps = 0.01` added to the std. With
+/// [`ObsNormalizerStyle::RunningMeanStd`] it is `(x - mean) / sqrt(var +
+/// 1e-8)` instead, and `clip` bounds the result to `[-clip, clip]`.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct EmpiricalNormalizer {
     pub mean: Vec<f64>,
@@ -13,6 +17,10 @@ pub struct EmpiricalNormalizer {
     pub eps: f64,
     /// Stop updating once `count` reaches this many samples.
     pub until: Option<u64>,
+    #[serde(default)]
+    pub style: ObsNormalizerStyle,
+    #[serde(default)]
+    pub clip: Option<f32>,
     /// Cached `1 / (std + eps)` and mean in f32 for the hot path.
     #[serde(skip)]
     cache: Option<(Vec<f32>, Vec<f32>)>,
@@ -26,8 +34,21 @@ impl EmpiricalNormalizer {
             count: 0,
             eps: 1e-2,
             until: None,
+            style: ObsNormalizerStyle::RslRl,
+            clip: None,
             cache: None,
         }
+    }
+
+    /// A normalizer of the given formula and output clip.
+    pub fn with_style(dim: usize, style: ObsNormalizerStyle, clip: Option<f64>) -> Self {
+        let mut n = Self::new(dim);
+        n.style = style;
+        if style == ObsNormalizerStyle::RunningMeanStd {
+            n.eps = 1e-8;
+        }
+        n.clip = clip.map(|c| c as f32);
+        n
     }
 
     pub fn dim(&self) -> usize {
@@ -72,14 +93,18 @@ impl EmpiricalNormalizer {
         self.cache = None;
     }
 
-    /// The f32 `(mean, 1 / (std + eps))` that [`normalize`](Self::normalize)
-    /// applies; an export folds exactly these into its graph.
+    /// The f32 `(mean, 1 / (std + eps))` (or `1 / sqrt(var + eps)`) that
+    /// [`normalize`](Self::normalize) applies before its clip; an export
+    /// folds exactly these into its graph.
     pub fn f32_mean_and_inv_std(&self) -> (Vec<f32>, Vec<f32>) {
         let mean = self.mean.iter().map(|&m| m as f32).collect();
         let inv = self
             .var
             .iter()
-            .map(|&v| (1.0 / (v.sqrt() + self.eps)) as f32)
+            .map(|&v| match self.style {
+                ObsNormalizerStyle::RslRl => (1.0 / (v.sqrt() + self.eps)) as f32,
+                ObsNormalizerStyle::RunningMeanStd => (1.0 / (v + self.eps).sqrt()) as f32,
+            })
             .collect();
         (mean, inv)
     }
@@ -94,10 +119,16 @@ impl EmpiricalNormalizer {
     /// Writes the normalized `x` into `out` (both `[rows, dim]`).
     pub fn normalize(&mut self, x: &[f32], out: &mut [f32]) {
         let d = self.dim();
+        let clip = self.clip;
         let (mean, inv) = self.cache();
         for (xr, or) in x.chunks_exact(d).zip(out.chunks_exact_mut(d)) {
             for j in 0..d {
                 or[j] = (xr[j] - mean[j]) * inv[j];
+            }
+            if let Some(c) = clip {
+                for o in or.iter_mut() {
+                    *o = o.clamp(-c, c);
+                }
             }
         }
     }
@@ -106,13 +137,19 @@ impl EmpiricalNormalizer {
 /// Reward scaling by the running std of the discounted return, as rsl_rl's
 /// `EmpiricalDiscountedVariationNormalization`: each env keeps
 /// `R <- gamma R + r` (never reset, as there), an [`EmpiricalNormalizer`]
-/// tracks the spread of `R`, and rewards are divided by its std.
+/// tracks the spread of `R`, and rewards are divided by its std. With
+/// `reset_on_done` an env's `R` restarts at 0 after its episode ends (the
+/// RANDPOL authors' rule), and `clip` bounds the scaled rewards.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct RewardNormalizer {
     pub gamma: f64,
     pub discounted: Vec<f64>,
     pub stats: EmpiricalNormalizer,
     started: bool,
+    #[serde(default)]
+    pub reset_on_done: bool,
+    #[serde(default)]
+    pub clip: Option<f32>,
     #[serde(skip)]
     scratch: Vec<f32>,
 }
@@ -124,7 +161,28 @@ impl RewardNormalizer {
             discounted: vec![0.0; num_envs],
             stats: EmpiricalNormalizer::new(1),
             started: false,
+            reset_on_done: false,
+            clip: None,
             scratch: Vec::new(),
+        }
+    }
+
+    /// Updates the statistics with this step's rewards, scales them in place
+    /// and, with `reset_on_done`, restarts the return of every env whose
+    /// `done[e]` is set (after this step's reward has entered it).
+    pub fn normalize_step(&mut self, rewards: &mut [f32], done: &[bool]) {
+        self.normalize_in_place(rewards);
+        if let Some(c) = self.clip {
+            for r in rewards.iter_mut() {
+                *r = r.clamp(-c, c);
+            }
+        }
+        if self.reset_on_done {
+            for (d, &end) in self.discounted.iter_mut().zip(done) {
+                if end {
+                    *d = 0.0;
+                }
+            }
         }
     }
 
@@ -154,6 +212,46 @@ impl RewardNormalizer {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn running_mean_std_style_divides_by_sqrt_var_plus_eps_and_clips() {
+        let mut n = EmpiricalNormalizer::with_style(2, ObsNormalizerStyle::RunningMeanStd, Some(10.0));
+        // Column 0: {0, 2} -> mean 1, var 1. Column 1: {5, 5} -> var 0.
+        n.update(&[0.0, 5.0, 2.0, 5.0], 2);
+        let mut out = [0.0f32; 2];
+        n.normalize(&[4.0, 5.0], &mut out);
+        // (4 - 1) / sqrt(1 + 1e-8) = 3; (5 - 5) / sqrt(1e-8) = 0.
+        assert!((out[0] - 3.0).abs() < 1e-6 && out[1] == 0.0, "{out:?}");
+        // A constant column is where the clip acts: 1e-4 / 1e-4 = 1, 1 / 1e-4 = 1e4 -> 10.
+        n.normalize(&[1.0, 5.0001], &mut out);
+        assert_eq!(out[0], 0.0);
+        n.normalize(&[1.0, 6.0], &mut out);
+        assert_eq!(out[1], 10.0);
+        // rsl_rl's formula on the same statistics: 3 / (1 + 0.01).
+        let mut r = EmpiricalNormalizer::new(2);
+        r.update(&[0.0, 5.0, 2.0, 5.0], 2);
+        r.normalize(&[4.0, 5.0], &mut out);
+        assert!((out[0] - 3.0 / 1.01).abs() < 1e-6);
+    }
+
+    #[test]
+    fn reward_normalizer_can_restart_the_return_at_episode_ends_and_clip() {
+        let mut rn = RewardNormalizer::new(2, 0.5);
+        rn.reset_on_done = true;
+        rn.clip = Some(2.0);
+        let mut r = vec![1.0f32, 3.0];
+        // Returns {1, 3}: std 1; env 1 ends here. 3 is clipped to 2.
+        rn.normalize_step(&mut r, &[false, true]);
+        assert!((r[0] - 1.0).abs() < 1e-6 && (r[1] - 2.0).abs() < 1e-6, "{r:?}");
+        assert_eq!(rn.discounted, vec![1.0, 0.0]);
+        let mut r = vec![1.0f32, 1.0];
+        rn.normalize_step(&mut r, &[false, false]);
+        // Returns now {1.5, 1} (env 1 restarted); pooled {1, 3, 1.5, 1}:
+        // mean 1.625, var (0.390625 + 1.890625 + 0.015625 + 0.390625) / 4 = 0.671875.
+        let s = 0.671875f64.sqrt() as f32;
+        assert!((r[0] - 1.0 / s).abs() < 1e-5 && (r[1] - 1.0 / s).abs() < 1e-5, "{r:?}");
+        assert_eq!(rn.discounted, vec![1.5, 1.0]);
+    }
 
     #[test]
     fn running_statistics_match_a_two_pass_computation() {

@@ -102,7 +102,12 @@ pub struct IterationLog {
     pub iteration: usize,
     pub total_steps: u64,
     pub collection_time: f64,
+    /// rsl_rl's learning time: the bootstrap value pass, GAE and the update.
     pub learning_time: f64,
+    /// The part of `learning_time` spent on the bootstrap value pass and
+    /// GAE; `learning_time - returns_time` is the learning time as the
+    /// RANDPOL authors count it (critic fit and policy update only).
+    pub returns_time: f64,
     pub update: UpdateStats,
     pub mean_reward: Option<f64>,
     pub mean_episode_length: Option<f64>,
@@ -129,6 +134,7 @@ impl IterationLog {
             ),
             ("Perf/collection_time".to_string(), self.collection_time),
             ("Perf/learning_time".to_string(), self.learning_time),
+            ("Perf/returns_time".to_string(), self.returns_time),
             (
                 "Perf/total_fps".to_string(),
                 steps_per_iteration as f64 / (self.collection_time + self.learning_time).max(1e-12),
@@ -180,6 +186,7 @@ pub struct OnPolicyRunner {
     actions: Vec<f32>,
     std: Vec<f32>,
     rewards: Vec<f32>,
+    done: Vec<bool>,
     extras: EpisodeExtras,
 }
 
@@ -230,17 +237,31 @@ impl OnPolicyRunner {
             spec.action_dim,
             model.needs_stored_observations(),
         );
-        let update = PpoUpdate::new(&algo_cfg, model.layout().total, seed);
+        let update = PpoUpdate::new(&algo_cfg, model.layout().total, seed).with_model(&model_cfg);
         env.reset(env_seed(seed), runner_cfg.random_episode_length);
         let mut runner = Self {
-            obs_normalizer: algo_cfg
-                .obs_normalization
-                .then(|| EmpiricalNormalizer::new(spec.obs_dim)),
-            critic_normalizer: (algo_cfg.obs_normalization && !critic_reads_policy_obs)
-                .then(|| EmpiricalNormalizer::new(spec.critic_obs_dim)),
-            reward_normalizer: algo_cfg
-                .reward_normalization
-                .then(|| RewardNormalizer::new(n, algo_cfg.gamma)),
+            obs_normalizer: algo_cfg.obs_normalization.then(|| {
+                EmpiricalNormalizer::with_style(
+                    spec.obs_dim,
+                    algo_cfg.obs_normalizer,
+                    algo_cfg.obs_norm_clip,
+                )
+            }),
+            critic_normalizer: (algo_cfg.obs_normalization && !critic_reads_policy_obs).then(
+                || {
+                    EmpiricalNormalizer::with_style(
+                        spec.critic_obs_dim,
+                        algo_cfg.obs_normalizer,
+                        algo_cfg.obs_norm_clip,
+                    )
+                },
+            ),
+            reward_normalizer: algo_cfg.reward_normalization.then(|| {
+                let mut rn = RewardNormalizer::new(n, algo_cfg.gamma);
+                rn.reset_on_done = algo_cfg.reward_norm_reset_on_done;
+                rn.clip = algo_cfg.reward_norm_clip.map(|c| c as f32);
+                rn
+            }),
             action_rng: stream(seed, Stream::ActionNoise),
             exploration_noise: Vec::new(),
             episodes: EpisodeStats::new(n),
@@ -254,6 +275,7 @@ impl OnPolicyRunner {
             actions: vec![0.0; n * spec.action_dim],
             std: vec![0.0; spec.action_dim],
             rewards: vec![0.0; n],
+            done: vec![false; n],
             extras: EpisodeExtras::default(),
             algo_cfg,
             model_cfg,
@@ -389,6 +411,7 @@ impl OnPolicyRunner {
             self.rewards.copy_from_slice(&buf.rewards);
             for e in 0..n {
                 let done = buf.terminated[e] != 0 || buf.truncated[e] != 0;
+                self.done[e] = done;
                 self.storage.dones[base + e] = done as u8;
                 // A new episode starts from fresh (stationary) noise.
                 if done && rho > 0.0 {
@@ -399,7 +422,7 @@ impl OnPolicyRunner {
             }
             let truncated: &[u8] = &buf.truncated;
             if let Some(rn) = &mut self.reward_normalizer {
-                rn.normalize_in_place(&mut self.rewards);
+                rn.normalize_step(&mut self.rewards, &self.done);
             }
             for e in 0..n {
                 self.storage.rewards[base + e] =
@@ -437,7 +460,9 @@ impl OnPolicyRunner {
         self.collect()?;
         let collection_time = start.elapsed().as_secs_f64();
         let learn_start = Instant::now();
-        let update = self.learn()?;
+        self.compute_returns();
+        let returns_time = learn_start.elapsed().as_secs_f64();
+        let update = self.update.update(self.model.as_mut(), &mut self.storage)?;
         let learning_time = learn_start.elapsed().as_secs_f64();
         self.iteration += 1;
         Ok(IterationLog {
@@ -445,6 +470,7 @@ impl OnPolicyRunner {
             total_steps: self.total_steps,
             collection_time,
             learning_time,
+            returns_time,
             update,
             mean_reward: self.episodes.mean_return(),
             mean_episode_length: self.episodes.mean_length(),

@@ -1,7 +1,8 @@
 //! Export of a trained policy to ONNX, the format Unitree RL Lab's and
 //! Isaac Lab's deploy paths load: one input `obs` `[1, obs_dim]`, one output
 //! `actions` `[1, action_dim]`, the deterministic action (the Gaussian's
-//! mean) with the observation normalizer folded in as `Sub` and `Mul`.
+//! mean) with the observation normalizer folded in as `Sub` and `Mul`, and
+//! its clip, when it has one, as `Clip`.
 //!
 //! The graph is a chain of `Gemm` (`transB = 1`, our weights being
 //! PyTorch-style `[out, in]`) and activation nodes, opset 18, float32.
@@ -28,20 +29,23 @@ const FLOAT: u64 = 1;
 pub fn policy_to_onnx(policy: &InferencePolicy, producer: &str) -> Vec<u8> {
     let layers = policy.model().policy_layers();
     let normalizer = policy.normalizer().map(|n| n.f32_mean_and_inv_std());
+    let clip = policy.normalizer().and_then(|n| n.clip);
     dense_chain_to_onnx(
         policy.obs_dim(),
         normalizer
             .as_ref()
             .map(|(m, i)| (m.as_slice(), i.as_slice())),
+        clip,
         &layers,
         producer,
     )
 }
 
-/// A chain `((obs - mean) * inv_std) -> layer -> ... -> actions`.
+/// A chain `clip((obs - mean) * inv_std) -> layer -> ... -> actions`.
 pub fn dense_chain_to_onnx(
     obs_dim: usize,
     normalizer: Option<(&[f32], &[f32])>,
+    clip: Option<f32>,
     layers: &[DenseLayer<'_>],
     producer: &str,
 ) -> Vec<u8> {
@@ -63,6 +67,20 @@ pub fn dense_chain_to_onnx(
             ),
         );
         x = "obs_normalized".into();
+        if let Some(c) = clip {
+            initializers.push(tensor("obs_clip_min", &[], &[-c]));
+            initializers.push(tensor("obs_clip_max", &[], &[c]));
+            graph.message(
+                1,
+                &node(
+                    "Clip",
+                    &[&x, "obs_clip_min", "obs_clip_max"],
+                    "obs_clipped",
+                    &[],
+                ),
+            );
+            x = "obs_clipped".into();
+        }
     }
     let last = layers.len() - 1;
     for (l, layer) in layers.iter().enumerate() {

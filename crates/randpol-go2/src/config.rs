@@ -107,6 +107,36 @@ pub struct CommandConfig {
     pub promotion_threshold: f64,
     /// The check runs once per this many policy steps of the whole batch.
     pub curriculum_interval_steps: usize,
+    /// How a promotion widens the ranges.
+    pub curriculum_rule: CurriculumRule,
+    /// What happens when no env ends its episode on a check's step.
+    pub missed_check: MissedCheck,
+}
+
+/// The command curriculum's promotion rule.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum CurriculumRule {
+    /// Unitree RL Lab's `lin_vel_cmd_levels` as SPEC states it: vx and wz
+    /// each widen by `curriculum_step` on both sides when their own tracking
+    /// term passes the threshold.
+    #[default]
+    PerTerm,
+    /// The RANDPOL authors' ForwardYaw rule: one gate on `track_lin_vel_xy`;
+    /// a promotion raises vx's upper end by `curriculum_step` (the lower end
+    /// stays) and sets wz to +/- min(new vx upper, wz limit).
+    ForwardYaw,
+}
+
+/// A curriculum check on a step where no episode ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum MissedCheck {
+    /// Wait for the first later step on which an episode ends.
+    #[default]
+    Wait,
+    /// Skip it until the next interval (Isaac Lab's behaviour).
+    Skip,
 }
 
 impl Default for CommandConfig {
@@ -122,6 +152,8 @@ impl Default for CommandConfig {
             curriculum_step: 0.1,
             promotion_threshold: 0.8,
             curriculum_interval_steps: 1000,
+            curriculum_rule: CurriculumRule::PerTerm,
+            missed_check: MissedCheck::Wait,
         }
     }
 }

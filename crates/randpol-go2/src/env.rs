@@ -57,12 +57,15 @@
 //!   envs ending their episodes on that step are averaged: a range widens
 //!   by 0.1 per side (clamped to its limit) when its tracking term's
 //!   episode sum / 20 s exceeds 0.8 x the term's weight. vx uses
-//!   `track_lin_vel_xy`, wz uses `track_ang_vel_z` (SPEC: both terms). One
-//!   deviation: if no env ends on that exact step the check waits for the
-//!   first step on which one does, instead of being skipped (Isaac Lab
-//!   skips it, which at small batches can stall the curriculum). As in
-//!   Isaac Lab, the envs resetting on the promotion step already draw from
-//!   the widened ranges.
+//!   `track_lin_vel_xy`, wz uses `track_ang_vel_z` (SPEC: both terms). By
+//!   default, if no env ends on that exact step the check waits for the
+//!   first step on which one does (`missed_check = "wait"`); Isaac Lab
+//!   skips it (`"skip"`), which at small batches with staggered episodes
+//!   can stall the curriculum. `curriculum_rule = "forward_yaw"` is the
+//!   RANDPOL authors' rule instead: one gate on `track_lin_vel_xy`, vx's
+//!   upper end up by the step, wz = +/- the new vx upper end. As in Isaac
+//!   Lab, the envs resetting on the promotion step already draw from the
+//!   widened ranges.
 
 use std::sync::Arc;
 
@@ -74,7 +77,9 @@ use serde::{Deserialize, Serialize};
 
 use randpol_terrain::{TerrainCurriculum, TerrainMap};
 
-use crate::config::{Go2TaskConfig, Range, TaskVariant};
+use crate::config::{
+    CommandConfig, CurriculumRule, Go2TaskConfig, MissedCheck, Range, TaskVariant,
+};
 use crate::mujoco_rs::mujoco_c;
 use crate::mujoco_rs::prelude::*;
 use crate::rewards::{self, NUM_TERMS, REWARD_TERMS, RewardInputs};
@@ -224,6 +229,20 @@ pub fn widen(range: Range, limit: Range, step: f64) -> Range {
         (range[0] - step).max(limit[0]),
         (range[1] + step).min(limit[1]),
     ]
+}
+
+/// One promotion of the ForwardYaw rule: vx's upper end moves up by the
+/// step (clamped to its limit), and the yaw range becomes +/- the new vx
+/// upper end, clamped to the yaw limit.
+pub fn forward_yaw_promotion(r: CommandRanges, cc: &CommandConfig) -> CommandRanges {
+    let upper = (r.lin_vel_x[1] + cc.curriculum_step).min(cc.lin_vel_x_limit[1]);
+    CommandRanges {
+        lin_vel_x: [r.lin_vel_x[0], upper],
+        ang_vel_z: [
+            (-upper).max(cc.ang_vel_z_limit[0]),
+            upper.min(cc.ang_vel_z_limit[1]),
+        ],
+    }
 }
 
 /// What each geom means to the task.
@@ -1282,20 +1301,33 @@ impl Go2VecEnv {
             self.curriculum_pending = false;
             let (lin, ang) = (lin / done as f64, ang / done as f64);
             let w = &self.c.cfg.rewards;
-            if lin > cc.promotion_threshold * w.track_lin_vel_xy {
-                self.ranges.lin_vel_x = widen(
-                    self.ranges.lin_vel_x,
-                    cc.lin_vel_x_limit,
-                    cc.curriculum_step,
-                );
+            let lin_passed = lin > cc.promotion_threshold * w.track_lin_vel_xy;
+            match cc.curriculum_rule {
+                CurriculumRule::PerTerm => {
+                    if lin_passed {
+                        self.ranges.lin_vel_x = widen(
+                            self.ranges.lin_vel_x,
+                            cc.lin_vel_x_limit,
+                            cc.curriculum_step,
+                        );
+                    }
+                    if ang > cc.promotion_threshold * w.track_ang_vel_z {
+                        self.ranges.ang_vel_z = widen(
+                            self.ranges.ang_vel_z,
+                            cc.ang_vel_z_limit,
+                            cc.curriculum_step,
+                        );
+                    }
+                }
+                CurriculumRule::ForwardYaw => {
+                    if lin_passed {
+                        self.ranges = forward_yaw_promotion(self.ranges, cc);
+                    }
+                }
             }
-            if ang > cc.promotion_threshold * w.track_ang_vel_z {
-                self.ranges.ang_vel_z = widen(
-                    self.ranges.ang_vel_z,
-                    cc.ang_vel_z_limit,
-                    cc.curriculum_step,
-                );
-            }
+        }
+        if cc.missed_check == MissedCheck::Skip {
+            self.curriculum_pending = false;
         }
         self.update_terrain_levels();
     }

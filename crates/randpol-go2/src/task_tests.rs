@@ -5,7 +5,9 @@ use std::f64::consts::PI;
 
 use randpol_core::env::{EpisodeExtras, VecEnv};
 
-use crate::config::{Go2TaskConfig, RandomizationConfig, TaskVariant};
+use crate::config::{
+    CommandConfig, CurriculumRule, Go2TaskConfig, MissedCheck, RandomizationConfig, TaskVariant,
+};
 use crate::env::*;
 use crate::rewards::{self, RewardInputs};
 use crate::{DEFAULT_POSE, NUM_JOINTS, NUM_LEGS};
@@ -540,6 +542,71 @@ fn command_curriculum_promotes_to_its_limits_and_stops() {
     }
     assert_eq!(env.command_ranges().lin_vel_x, [0.9, 1.0]);
     assert_eq!(env.command_ranges().ang_vel_z, [0.9, 1.0]);
+}
+
+/// The ForwardYaw rule: +0.2 on vx's upper end, yaw tied to it; four
+/// promotions from [0, 0.2] / [-0.2, 0.2] reach [0, 1] / [-1, 1].
+#[test]
+fn forward_yaw_promotion_ties_yaw_to_the_forward_range() {
+    let cc = CommandConfig {
+        curriculum_rule: CurriculumRule::ForwardYaw,
+        curriculum_step: 0.2,
+        ..Default::default()
+    };
+    let mut r = CommandRanges {
+        lin_vel_x: cc.lin_vel_x_init,
+        ang_vel_z: cc.ang_vel_z_init,
+    };
+    let mut uppers = Vec::new();
+    for _ in 0..6 {
+        r = forward_yaw_promotion(r, &cc);
+        uppers.push(r.lin_vel_x[1]);
+        assert_eq!(r.lin_vel_x[0], 0.0);
+        assert_eq!(r.ang_vel_z, [-r.lin_vel_x[1], r.lin_vel_x[1]]);
+    }
+    for (u, want) in uppers.iter().zip([0.4, 0.6, 0.8, 1.0, 1.0, 1.0]) {
+        assert!(close(*u, want, 1e-12), "{uppers:?}");
+    }
+}
+
+/// In the env: standing envs track perfectly, so every check promotes
+/// under ForwardYaw (yaw following vx, whatever the yaw term says). With
+/// `missed_check = "skip"` a check on a step where no episode ends does
+/// nothing, and the next one comes an interval later.
+#[test]
+fn forward_yaw_curriculum_in_the_env_and_skipped_checks() {
+    let mut cfg = quiet(2);
+    cfg.episode_length_s = 0.2; // 10 steps
+    cfg.commands.standing_fraction = 1.0;
+    cfg.commands.curriculum_interval_steps = 10;
+    cfg.commands.curriculum_rule = CurriculumRule::ForwardYaw;
+    cfg.commands.curriculum_step = 0.2;
+    cfg.commands.missed_check = MissedCheck::Skip;
+    let mut env = Go2VecEnv::new(&cfg).unwrap();
+    let a = zeros(2);
+    for _ in 0..10 {
+        env.step(&a);
+    }
+    let r = env.command_ranges();
+    assert!(close(r.lin_vel_x[1], 0.4, 1e-12) && close(r.ang_vel_z[0], -0.4, 1e-12));
+
+    // Episodes of 15 steps against checks every 10: the checks at 10, 20
+    // (no episode ends) are skipped, the one at 30 promotes.
+    cfg.episode_length_s = 0.3;
+    let mut env = Go2VecEnv::new(&cfg).unwrap();
+    let mut seen = Vec::new();
+    for _ in 0..30 {
+        env.step(&a);
+        seen.push(env.command_ranges().lin_vel_x[1]);
+    }
+    assert!(close(seen[28], 0.2, 1e-12) && close(seen[29], 0.4, 1e-12), "{seen:?}");
+    // Waiting instead promotes on step 15, the first step an episode ends.
+    cfg.commands.missed_check = MissedCheck::Wait;
+    let mut env = Go2VecEnv::new(&cfg).unwrap();
+    for _ in 0..15 {
+        env.step(&a);
+    }
+    assert!(close(env.command_ranges().lin_vel_x[1], 0.4, 1e-12));
 }
 
 #[test]

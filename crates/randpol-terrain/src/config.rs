@@ -86,6 +86,10 @@ pub struct TerrainConfig {
     /// the rough columns to get harder with the row, so here the bound
     /// a(d) = lo + (hi - lo) d grows and heights are drawn in [0, a(d)].
     pub rough_noise_range: [f64; 2],
+    /// Whether the rough bound grows with difficulty (above). When false,
+    /// every rough tile draws its heights in `rough_noise_range` itself, at
+    /// every level, as Isaac Lab's `HfRandomUniformTerrain` does.
+    pub rough_noise_by_difficulty: bool,
     /// Heights of the rough tiles are multiples of this, m (Isaac Lab's
     /// `noise_step`, 0.01 m in its Go2 override); 0 draws them continuously.
     pub rough_noise_step: f64,
@@ -131,6 +135,7 @@ impl Default for TerrainConfig {
             border_width: 20.0,
             proportions: TerrainProportions::default(),
             rough_noise_range: [0.01, 0.06],
+            rough_noise_by_difficulty: true,
             rough_noise_step: 0.01,
             rough_downsampled_scale: 0.1,
             rough_border_width: 0.25,

@@ -153,9 +153,13 @@ impl TerrainMap {
                 let parameter = match kind {
                     TileKind::Flat => 0.0,
                     TileKind::RandomRough => {
-                        let bound = lerp(cfg.rough_noise_range, difficulty);
-                        map.fill_rough(ix0, iy0, bound, &mut rng);
-                        bound
+                        let (lo, hi) = if cfg.rough_noise_by_difficulty {
+                            (0.0, lerp(cfg.rough_noise_range, difficulty))
+                        } else {
+                            (cfg.rough_noise_range[0], cfg.rough_noise_range[1])
+                        };
+                        map.fill_rough(ix0, iy0, lo, hi, &mut rng);
+                        hi
                     }
                     TileKind::PyramidSlope | TileKind::PyramidSlopeInv => {
                         let s = lerp(cfg.slope_range, difficulty);
@@ -203,9 +207,9 @@ impl TerrainMap {
         }
     }
 
-    /// Uniform heights in [0, bound] (multiples of the noise step) on the
+    /// Uniform heights in [lo, hi] (multiples of the noise step) on the
     /// coarse grid, bilinear onto the samples, zero on the tile's edge band.
-    fn fill_rough(&mut self, ix0: usize, iy0: usize, bound: f64, rng: &mut ChaCha8Rng) {
+    fn fill_rough(&mut self, ix0: usize, iy0: usize, lo: f64, hi: f64, rng: &mut ChaCha8Rng) {
         let cfg = &self.cfg;
         let h = cfg.horizontal_scale;
         let t = cfg.tile_size;
@@ -214,14 +218,15 @@ impl TerrainMap {
         let m = (t / g - 1e-9).ceil() as usize + 1;
         let step = cfg.rough_noise_step;
         let levels = if step > 0.0 {
-            Some((bound / step + 1e-9).floor() as u32)
+            let first = (lo / step - 1e-9).ceil() as u32;
+            Some((first, (hi / step + 1e-9).floor().max(first as f64) as u32))
         } else {
             None
         };
         let coarse: Vec<f64> = (0..(m + 1) * (m + 1))
             .map(|_| match levels {
-                Some(k) => rng.random_range(0..=k) as f64 * step,
-                None => rng.random::<f64>() * bound,
+                Some((a, k)) => rng.random_range(a..=k) as f64 * step,
+                None => lo + rng.random::<f64>() * (hi - lo),
             })
             .collect();
         let at = |a: usize, b: usize| coarse[b * (m + 1) + a];

@@ -167,6 +167,48 @@ fn rough_amplitude_bounded_quantised_and_growing() {
     assert!(nonzero as f64 > 0.5 * samples.len() as f64);
 }
 
+/// The RANDPOL authors' terrain: weights 0.1 / 0.1 / 0.05 / 0.05 give 7
+/// flat, 7 rough, 3 + 3 slope columns, and with the bound fixed every rough
+/// tile, row 0 included, draws from {0.01, ..., 0.06} m inside its border.
+#[test]
+fn reference_mix_and_rough_heights_independent_of_difficulty() {
+    let cfg = TerrainConfig {
+        proportions: TerrainProportions {
+            flat: 0.1,
+            random_rough: 0.1,
+            pyramid_slope: 0.05,
+            pyramid_slope_inv: 0.05,
+        },
+        rough_noise_by_difficulty: false,
+        ..Default::default()
+    };
+    let map = TerrainMap::generate(&cfg).unwrap();
+    let counts: Vec<usize> = [
+        TileKind::Flat,
+        TileKind::RandomRough,
+        TileKind::PyramidSlope,
+        TileKind::PyramidSlopeInv,
+    ]
+    .iter()
+    .map(|&k| cols_of(&map, k).len())
+    .collect();
+    assert_eq!(counts, vec![7, 7, 3, 3]);
+    for row in [0, 9] {
+        let col = cols_of(&map, TileKind::RandomRough)[0];
+        let (mut lo, mut hi) = (f32::MAX, 0.0f32);
+        for (u, v, z) in tile_samples(&map, row, col) {
+            let edge = u.min(8.0 - u).min(v).min(8.0 - v);
+            if edge < 0.25 - 1e-9 {
+                assert_eq!(z, 0.0);
+            } else {
+                lo = lo.min(z);
+                hi = hi.max(z);
+            }
+        }
+        assert!((lo - 0.01).abs() < 1e-6 && (hi - 0.06).abs() < 1e-6, "row {row}: {lo} {hi}");
+    }
+}
+
 #[test]
 fn rough_on_a_coarser_noise_grid_is_interpolated() {
     let cfg = TerrainConfig {

@@ -30,6 +30,8 @@ pub struct LossSums {
     pub surrogate: f64,
     pub value: f64,
     pub kl: f64,
+    /// Sum of `r - 1 - ln r` over the samples (the "k3" KL estimate).
+    pub kl_sample: f64,
     pub clipped: u64,
     pub n: u64,
 }
@@ -39,6 +41,7 @@ impl LossSums {
         self.surrogate += o.surrogate;
         self.value += o.value;
         self.kl += o.kl;
+        self.kl_sample += o.kl_sample;
         self.clipped += o.clipped;
         self.n += o.n;
     }
@@ -95,7 +98,9 @@ pub fn chunk_loss_grads(
             sq += z * z * inv_var[j];
         }
         let logp = -0.5 * sq - log_norm;
-        let ratio = (logp - st.log_probs[s]).exp();
+        let log_ratio = logp - st.log_probs[s];
+        let ratio = log_ratio.exp();
+        sums.kl_sample += (ratio - 1.0 - log_ratio) as f64;
         let adv = st.advantages[s];
         let clipped_ratio = ratio.clamp(1.0 - eps, 1.0 + eps);
         let unclipped = -adv * ratio;
@@ -209,6 +214,15 @@ mod tests {
         assert!((s.surrogate + 2.4).abs() < 1e-5, "{}", s.surrogate);
         assert_eq!(dmu, 0.0);
         assert_eq!(s.clipped, 1);
+    }
+
+    #[test]
+    fn sample_kl_is_r_minus_one_minus_ln_r() {
+        // ln r = 0.5: k3 = e^0.5 - 1 - 0.5 = 0.148721.
+        let logp_new = DiagGaussian::log_prob(&[0.0], &[1.0], &[0.3]);
+        let st = one_sample(2.0, logp_new - 0.5, 0.0, 0.0);
+        let (s, _, _) = run(&st, 0.0, 0.0);
+        assert!((s.kl_sample - 0.148_721).abs() < 1e-5, "{}", s.kl_sample);
     }
 
     #[test]

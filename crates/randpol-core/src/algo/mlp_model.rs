@@ -38,7 +38,8 @@ impl MlpActorCritic {
         dims.extend(&cfg.actor_hidden);
         dims.push(shape.action_dim);
         let actor = Mlp::register(&mut layout, "actor", &dims, cfg.activation, false);
-        let std_off = layout.push("std", &[shape.action_dim]);
+        let (std_name, std_init) = crate::nn::gaussian::std_tensor(cfg);
+        let std_off = layout.push(std_name, &[shape.action_dim]);
         let mut cdims = vec![shape.critic_in_dim];
         cdims.extend(&cfg.critic_hidden);
         cdims.push(1);
@@ -49,7 +50,7 @@ impl MlpActorCritic {
         for net in [&actor, &critic] {
             net.init_uniform_fan_in(&mut rng, &mut params, 1.0);
         }
-        params[std_off..std_off + shape.action_dim].fill(cfg.init_std as f32);
+        params[std_off..std_off + shape.action_dim].fill(std_init);
         Self {
             act_actor_ws: actor.workspace(shape.act_batch),
             act_critic_ws: critic.workspace(shape.act_batch),
@@ -235,8 +236,12 @@ impl ActorCritic for MlpActorCritic {
         self.critic
             .add_gradients(&self.mb_critic_ws, &mut self.grads);
         let sr = self.std_range();
-        for (g, d) in self.grads[sr].iter_mut().zip(&dstd) {
-            *g = *d as f32;
+        // A log-std's gradient is the std's times the std (chain rule).
+        let log = self.log_std();
+        let mut std_now = vec![0.0f32; sr.len()];
+        self.effective_std(&mut std_now);
+        for ((g, d), s) in self.grads[sr].iter_mut().zip(&dstd).zip(&std_now) {
+            *g = if log { (*d * *s as f64) as f32 } else { *d as f32 };
         }
         sums
     }

@@ -34,12 +34,17 @@ pub trait ActorCritic: Send {
     fn frozen(&self) -> &[f32];
     fn frozen_mut(&mut self) -> &mut [f32];
 
-    /// Range of the raw std parameter in the trainable buffer.
+    /// Range of the raw std parameter (`std` or `log_std`) in the trainable buffer.
     fn std_range(&self) -> Range<usize> {
-        self.layout()
-            .get("std")
+        let l = self.layout();
+        l.get("std")
+            .or_else(|| l.get("log_std"))
             .expect("every model has a std")
             .range()
+    }
+    /// Whether the std tensor holds log-stds (`model.std_parametrization = "log"`).
+    fn log_std(&self) -> bool {
+        self.layout().get("log_std").is_some()
     }
     /// Range of the critic's trainable tensors.
     fn critic_range(&self) -> Range<usize> {
@@ -76,8 +81,14 @@ pub trait ActorCritic: Send {
     /// Values of rollout samples `idx` under the current critic (diagnostics, tests).
     fn rollout_values(&mut self, st: &RolloutStorage, idx: &[u32], out: &mut [f32]);
 
-    /// Closed-form critic readout fit on the kept features; only RANDPOL has one.
-    fn fit_critic_ridge(&mut self, _st: &RolloutStorage, _lambda: f64) -> Result<(), String> {
+    /// Closed-form critic readout fit on the kept features, blended into the
+    /// readout with weight `ema` (1 replaces it); only RANDPOL has one.
+    fn fit_critic_ridge(
+        &mut self,
+        _st: &RolloutStorage,
+        _opts: &super::ridge::RidgeOptions,
+        _ema: f64,
+    ) -> Result<(), String> {
         Err(
             "critic_fit = \"ridge\" needs a fixed feature map (algorithm.kind = \"randpol\")"
                 .into(),
@@ -109,11 +120,17 @@ pub trait ActorCritic: Send {
     /// networks on them; RANDPOL keeps features instead).
     fn needs_stored_observations(&self) -> bool;
 
-    /// The std in use (raw parameter clamped positive).
+    /// The std in use (the raw parameter clamped positive, or the
+    /// exponential of the log-std).
     fn effective_std(&self, out: &mut [f32]) {
         let r = self.std_range();
+        let log = self.log_std();
         for (o, &s) in out.iter_mut().zip(&self.params()[r]) {
-            *o = crate::nn::DiagGaussian::effective_std(s);
+            *o = if log {
+                s.exp()
+            } else {
+                crate::nn::DiagGaussian::effective_std(s)
+            };
         }
     }
 }
@@ -194,13 +211,21 @@ mod tests {
         randpol_critic: RandpolCritic,
         steps: usize,
     ) -> (Box<dyn ActorCritic>, RolloutStorage, LossCoefs) {
-        let cfg = ModelConfig {
+        setup_cfg(kind, steps, |c| c.randpol_critic = randpol_critic)
+    }
+
+    fn setup_cfg(
+        kind: AlgorithmKind,
+        steps: usize,
+        edit: impl Fn(&mut ModelConfig),
+    ) -> (Box<dyn ActorCritic>, RolloutStorage, LossCoefs) {
+        let mut cfg = ModelConfig {
             actor_hidden: vec![6],
             critic_hidden: vec![5],
             init_std: 0.8,
-            randpol_critic,
             ..Default::default()
         };
+        edit(&mut cfg);
         let n = ENVS * steps;
         let shape = ModelShape {
             obs_dim: OBS,
@@ -339,5 +364,144 @@ mod tests {
                 halves[i]
             );
         }
+    }
+
+    /// The RANDPOL authors' construction, in this model's terms.
+    fn reference_model(c: &mut ModelConfig) {
+        c.actor_hidden = vec![7, 6];
+        c.critic_hidden = vec![6, 5];
+        c.feature_output_activation = false;
+        c.feature_init_scale = 3f64.sqrt();
+        c.feature_bias_init = crate::config::BiasInit::Zero;
+        c.readout_init = crate::config::ReadoutInit::Zero;
+        c.std_parametrization = crate::config::StdParametrization::Log;
+    }
+
+    #[test]
+    fn log_std_gradients_match_finite_differences_in_log_space() {
+        check_model(setup_cfg(AlgorithmKind::Randpol, STEPS, |c| {
+            c.std_parametrization = crate::config::StdParametrization::Log;
+        }));
+        check_model(setup_cfg(AlgorithmKind::Ppo, STEPS, |c| {
+            c.std_parametrization = crate::config::StdParametrization::Log;
+        }));
+    }
+
+    #[test]
+    fn reference_construction_gradients_match_finite_differences() {
+        let (mut model, st, c) = setup_cfg(AlgorithmKind::Randpol, STEPS, reference_model);
+        // Zero readouts have zero feature gradients only through the mean's
+        // dependence; move them off zero so every entry is exercised.
+        for (i, p) in model.params_and_grads().0.iter_mut().enumerate() {
+            *p += pattern(i, 0.05);
+        }
+        check_model((model, st, c));
+    }
+
+    /// Zero biases, weights within sqrt(3)/sqrt(fan_in) (and reaching
+    /// close to it), a linear feature layer, zero readouts: the mean action
+    /// and the value start at exactly 0, and a feature equals the hand
+    /// product W2 elu(W1 x) with no activation on top.
+    #[test]
+    fn reference_construction_draws_and_computes_the_features_by_hand() {
+        let (mut model, _, _) = setup_cfg(AlgorithmKind::Randpol, STEPS, reference_model);
+        let fl = model.frozen_layout().clone();
+        let frozen = model.frozen().to_vec();
+        for e in &fl.entries {
+            let v = &frozen[e.range()];
+            if e.name.ends_with("bias") {
+                assert!(v.iter().all(|&b| b == 0.0), "{} not zero", e.name);
+            } else {
+                let fan_in = e.shape[1] as f32;
+                let bound = 3f32.sqrt() / fan_in.sqrt();
+                let max = v.iter().fold(0.0f32, |m, x| m.max(x.abs()));
+                assert!(max <= bound && max > 0.6 * bound, "{}: max {max}, bound {bound}", e.name);
+            }
+        }
+        let x: Vec<f32> = (0..OBS).map(|i| pattern(i, 2.0)).collect();
+        let cx: Vec<f32> = (0..CRITIC_IN).map(|i| pattern(i + 3, 2.0)).collect();
+        let (mut mu, mut v) = (vec![1.0f32; ACT], vec![1.0f32; 1]);
+        model.act(&x, &cx, 1, &mut mu, &mut v, None);
+        assert!(mu.iter().all(|&m| m == 0.0) && v[0] == 0.0, "{mu:?} {v:?}");
+        // Features by hand, through the export's layer view of the actor.
+        let layers = model.policy_layers();
+        assert_eq!(layers.len(), 3);
+        assert!(layers[0].activation.is_some() && layers[1].activation.is_none());
+        let elu = |z: f32| if z > 0.0 { z } else { z.exp() - 1.0 };
+        let h: Vec<f32> = (0..7)
+            .map(|o| elu((0..OBS).map(|i| layers[0].weight[o * OBS + i] * x[i]).sum()))
+            .collect();
+        let phi: Vec<f32> = (0..6)
+            .map(|o| (0..7).map(|i| layers[1].weight[o * 7 + i] * h[i]).sum())
+            .collect();
+        // A readout that picks feature 2 into action 1 reads the feature back.
+        let w = model.layout().get("actor.readout.weight").unwrap().range();
+        model.params_and_grads().0[w.start + 6 + 2] = 1.0;
+        model.mean_action(&x, 1, &mut mu);
+        assert!((mu[1] - phi[2]).abs() < 1e-5, "{} vs {}", mu[1], phi[2]);
+    }
+
+    /// The reference critic fit blends the closed-form solution in with
+    /// weight tau: from a zero readout, one fit gives tau times the full
+    /// fit, a second 1 - (1 - tau)^2 of it.
+    #[test]
+    fn ridge_fit_with_ema_moves_the_readout_a_fraction_tau_of_the_way() {
+        use crate::algo::ridge::RidgeOptions;
+        use crate::config::RidgeScale;
+        let (mut full, st, _) = setup_cfg(AlgorithmKind::Randpol, STEPS, reference_model);
+        let (mut ema, _, _) = setup_cfg(AlgorithmKind::Randpol, STEPS, reference_model);
+        let opts = RidgeOptions {
+            lambda: 1e-2,
+            scale: RidgeScale::Absolute,
+            standardize: true,
+        };
+        full.fit_critic_ridge(&st, &opts, 1.0).unwrap();
+        ema.fit_critic_ridge(&st, &opts, 0.25).unwrap();
+        let r = full.critic_range();
+        let (f, e1) = (full.params()[r.clone()].to_vec(), ema.params()[r.clone()].to_vec());
+        assert!(f.iter().any(|x| x.abs() > 1e-3));
+        for (a, b) in f.iter().zip(&e1) {
+            assert!((0.25 * a - b).abs() < 1e-5 * (1.0 + a.abs()), "{a} {b}");
+        }
+        ema.fit_critic_ridge(&st, &opts, 0.25).unwrap();
+        for (a, b) in f.iter().zip(&ema.params()[r]) {
+            assert!((0.4375 * a - b).abs() < 1e-5 * (1.0 + a.abs()), "{a} {b}");
+        }
+    }
+
+    /// A KL threshold every minibatch exceeds stops the update after its
+    /// first step (sample KL: the stored log-probs are off by a pattern, so
+    /// the ratios are not 1), and a large entropy bonus pushes the log-std
+    /// into its upper clamp in that one step.
+    #[test]
+    fn kl_early_stop_takes_one_step_and_the_log_std_is_clamped_after_it() {
+        use crate::algo::PpoUpdate;
+        use crate::config::{AlgorithmConfig, KlEstimator};
+        let (mut model, mut st, _) = setup_cfg(AlgorithmKind::Randpol, STEPS, |c| {
+            reference_model(c);
+            c.init_std = 7.0;
+        });
+        let cfg = AlgorithmConfig {
+            kind: AlgorithmKind::Randpol,
+            num_mini_batches: 2,
+            learning_rate: 0.5,
+            schedule: crate::config::Schedule::Fixed,
+            entropy_coef: 10.0,
+            kl_early_stop: true,
+            kl_threshold: 1e-9,
+            kl_estimator: KlEstimator::Sample,
+            ..Default::default()
+        };
+        let mcfg = ModelConfig {
+            std_parametrization: crate::config::StdParametrization::Log,
+            ..Default::default()
+        };
+        let mut update = PpoUpdate::new(&cfg, model.layout().total, 1).with_model(&mcfg);
+        let stats = update.update(model.as_mut(), &mut st).unwrap();
+        assert_eq!(stats.gradient_steps, 1);
+        let r = model.std_range();
+        assert!(model.log_std());
+        let v = &model.params()[r];
+        assert!(v.iter().all(|&x| x == 2.0), "{v:?}");
     }
 }

@@ -13,7 +13,7 @@
 
 use super::loss::{LossCoefs, LossSums, chunk_loss_grads};
 use super::model::{ActorCritic, ModelShape, gather_rows};
-use crate::config::{ModelConfig, RandpolCritic};
+use crate::config::{BiasInit, ModelConfig, RandpolCritic, ReadoutInit};
 use crate::linalg::{Op, matmul};
 use crate::nn::{Mlp, MlpWorkspace, init_uniform_fan_in};
 use crate::params::ParamLayout;
@@ -112,7 +112,7 @@ impl RandomFeatureActorCritic {
             "actor_features",
             &adims,
             cfg.activation,
-            true,
+            cfg.feature_output_activation,
         );
         let critic_net = (!trained_critic).then(|| {
             Mlp::register(
@@ -120,7 +120,7 @@ impl RandomFeatureActorCritic {
                 "critic_features",
                 &cdims,
                 cfg.activation,
-                true,
+                cfg.feature_output_activation,
             )
         });
         let mut frozen = vec![0.0f32; frozen_layout.total];
@@ -134,6 +134,11 @@ impl RandomFeatureActorCritic {
         ] {
             let Some(net) = net else { continue };
             net.init_uniform_fan_in(&mut rng, &mut frozen, scale as f32);
+            if cfg.feature_bias_init == BiasInit::Zero {
+                // Drawn and then zeroed, so the weights are the same draw
+                // whichever bias init is chosen.
+                net.zero_biases(&mut frozen);
+            }
         }
         let fa = actor_net.out_dim();
         let a = shape.action_dim;
@@ -141,7 +146,8 @@ impl RandomFeatureActorCritic {
         let mut layout = ParamLayout::default();
         let actor_w = layout.push("actor.readout.weight", &[a, fa]);
         let actor_b = layout.push("actor.readout.bias", &[a]);
-        let std_off = layout.push("std", &[a]);
+        let (std_name, std_init) = crate::nn::gaussian::std_tensor(cfg);
+        let std_off = layout.push(std_name, &[a]);
         let critic = match critic_net {
             Some(net) => {
                 let fc = net.out_dim();
@@ -171,12 +177,19 @@ impl RandomFeatureActorCritic {
             let (w, b) = params.split_at_mut(actor_b);
             init_uniform_fan_in(&mut rng, &mut w[actor_w..], &mut b[..a], fa, 1.0);
         }
+        if cfg.readout_init == ReadoutInit::Zero {
+            params[actor_w..actor_b + a].fill(0.0);
+        }
         // Critic features per row in the fused chunks (none for a trained critic).
         let fc = match &critic {
             Critic::Features { features, w, b, .. } => {
                 let fc = features.dim();
                 let (wp, bp) = params.split_at_mut(*b);
                 init_uniform_fan_in(&mut rng, &mut wp[*w..], &mut bp[..1], fc, 1.0);
+                if cfg.readout_init == ReadoutInit::Zero {
+                    params[*w..*w + fc].fill(0.0);
+                    params[*b] = 0.0;
+                }
                 fc
             }
             Critic::Trained(tc) => {
@@ -184,7 +197,7 @@ impl RandomFeatureActorCritic {
                 0
             }
         };
-        params[std_off..std_off + a].fill(cfg.init_std as f32);
+        params[std_off..std_off + a].fill(std_init);
         let scratch = (0..TASKS)
             .map(|_| TaskScratch {
                 phi_a: vec![0.0; CHUNK * fa],
@@ -523,8 +536,12 @@ impl ActorCritic for RandomFeatureActorCritic {
         }
         self.scratch = scratch;
         let sr = self.std_range();
-        for (g, d) in self.grads[sr].iter_mut().zip(&d_std) {
-            *g = *d as f32;
+        // A log-std's gradient is the std's times the std (chain rule).
+        let log = self.log_std();
+        let mut std_now = vec![0.0f32; sr.len()];
+        self.effective_std(&mut std_now);
+        for ((g, d), s) in self.grads[sr].iter_mut().zip(&d_std).zip(&std_now) {
+            *g = if log { (*d * *s as f64) as f32 } else { *d as f32 };
         }
         sums
     }
@@ -543,7 +560,12 @@ impl ActorCritic for RandomFeatureActorCritic {
         (aw..ab + a, quad)
     }
 
-    fn fit_critic_ridge(&mut self, st: &RolloutStorage, lambda: f64) -> Result<(), String> {
+    fn fit_critic_ridge(
+        &mut self,
+        st: &RolloutStorage,
+        opts: &super::ridge::RidgeOptions,
+        ema: f64,
+    ) -> Result<(), String> {
         let Critic::Features {
             features,
             kept,
@@ -558,10 +580,15 @@ impl ActorCritic for RandomFeatureActorCritic {
         };
         let fc = features.dim();
         let s = st.num_samples();
-        let sol = super::ridge::ridge_readout(&kept[..s * fc], &st.returns[..s], s, fc, lambda)?;
+        let sol = super::ridge::ridge_readout_with(&kept[..s * fc], &st.returns[..s], s, fc, opts)?;
         let (cw, cb) = (*w, *b);
-        self.params[cw..cw + fc].copy_from_slice(&sol[..fc]);
-        self.params[cb] = sol[fc];
+        // The readout is linear, so blending the weights blends the values.
+        let keep = (1.0 - ema) as f32;
+        let take = ema as f32;
+        for (p, x) in self.params[cw..cw + fc].iter_mut().zip(&sol[..fc]) {
+            *p = keep * *p + take * x;
+        }
+        self.params[cb] = keep * self.params[cb] + take * sol[fc];
         Ok(())
     }
 }

@@ -1,10 +1,17 @@
 //! Closed-form critic readout: regularized least squares on frozen features.
 //!
-//! Solves `(G / S + lambda m I') w = Phi^T R / S` with `Phi = [features, 1]`,
-//! `G = Phi^T Phi`, `m` the mean diagonal of `G / S` (so `lambda` is
-//! scale-free), and `I'` the identity without the bias entry (the bias is not
-//! shrunk). The Gram matrix goes through the GEMM; the solve is a Cholesky
-//! factorization from faer.
+//! Solves `(G / S + c I') w = Phi^T R / S` with `Phi = [features, 1]`,
+//! `G = Phi^T Phi` and `I'` the identity without the bias entry (the bias is
+//! not shrunk). The shrinkage `c` is either `lambda m`, `m` the mean diagonal
+//! of `G / S` (scale-free, [`RidgeScale::Relative`]), or `lambda / S`, which
+//! is `lambda` added to the diagonal of `G` itself ([`RidgeScale::Absolute`],
+//! the RANDPOL authors' fit). With `standardize`, the targets are z-scored
+//! (unbiased std, floored at 1e-6) before the solve and the solution mapped
+//! back (`w std`, `b std + mean`). The Gram matrix goes through the GEMM; the
+//! solve is a Cholesky factorization from faer, in f64 (the authors solve in
+//! f32).
+
+use crate::config::RidgeScale;
 
 use crate::linalg::{Op, matmul};
 use faer::linalg::solvers::{Llt, Solve};
@@ -34,14 +41,24 @@ pub fn feature_second_moment(phi: &[f32], s: usize, f: usize) -> faer::Mat<f64> 
 /// to the bias entry) and factorizes. `what` names the caller and `knob` the
 /// config key to raise, for the error message.
 pub fn damped_cholesky(
-    mut a: faer::Mat<f64>,
+    a: faer::Mat<f64>,
     lambda: f64,
     what: &str,
     knob: &str,
 ) -> Result<Llt<f64>, String> {
     let f = a.nrows() - 1;
     let mean_diag = (0..f).map(|i| a[(i, i)]).sum::<f64>() / f.max(1) as f64;
-    let shrink = lambda * mean_diag.max(1e-12);
+    shrunk_cholesky(a, lambda * mean_diag.max(1e-12), what, knob)
+}
+
+/// Adds `shrink` to the feature diagonal (not to the bias entry) and factorizes.
+pub fn shrunk_cholesky(
+    mut a: faer::Mat<f64>,
+    shrink: f64,
+    what: &str,
+    knob: &str,
+) -> Result<Llt<f64>, String> {
+    let f = a.nrows() - 1;
     for i in 0..f {
         a[(i, i)] += shrink;
     }
@@ -52,7 +69,16 @@ pub fn damped_cholesky(
     })
 }
 
-/// Returns `f + 1` coefficients: the `f` feature weights, then the bias.
+/// How a ridge readout is fit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RidgeOptions {
+    pub lambda: f64,
+    pub scale: RidgeScale,
+    pub standardize: bool,
+}
+
+/// Returns `f + 1` coefficients: the `f` feature weights, then the bias
+/// (relative `lambda`, raw targets).
 pub fn ridge_readout(
     phi: &[f32],
     targets: &[f32],
@@ -60,23 +86,71 @@ pub fn ridge_readout(
     f: usize,
     lambda: f64,
 ) -> Result<Vec<f32>, String> {
+    ridge_readout_with(
+        phi,
+        targets,
+        s,
+        f,
+        &RidgeOptions {
+            lambda,
+            scale: RidgeScale::Relative,
+            standardize: false,
+        },
+    )
+}
+
+/// [`ridge_readout`] under explicit options.
+pub fn ridge_readout_with(
+    phi: &[f32],
+    targets: &[f32],
+    s: usize,
+    f: usize,
+    opts: &RidgeOptions,
+) -> Result<Vec<f32>, String> {
     if s == 0 {
         return Err("ridge critic fit: empty rollout".into());
     }
+    let (mean, std) = if opts.standardize {
+        let mean = targets[..s].iter().map(|&t| t as f64).sum::<f64>() / s as f64;
+        let ss: f64 = targets[..s].iter().map(|&t| (t as f64 - mean).powi(2)).sum();
+        let std = (ss / (s.max(2) - 1) as f64).sqrt().max(1e-6);
+        (mean, std)
+    } else {
+        (0.0, 1.0)
+    };
+    let scaled: Vec<f32>;
+    let targets = if opts.standardize {
+        scaled = targets[..s]
+            .iter()
+            .map(|&t| ((t as f64 - mean) / std) as f32)
+            .collect();
+        &scaled[..]
+    } else {
+        &targets[..s]
+    };
     let a = feature_second_moment(phi, s, f);
     let mut rhs = vec![0.0f32; f];
     matmul(&mut rhs, phi, Op::T, targets, Op::N, f, s, 1, false);
     let target_sum: f64 = targets.iter().map(|&t| t as f64).sum();
     let n = f + 1;
     let inv_s = 1.0 / s as f64;
-    let llt = damped_cholesky(a, lambda, "ridge critic fit", "algorithm.ridge_lambda")?;
+    let (what, knob) = ("ridge critic fit", "algorithm.ridge_lambda");
+    let llt = match opts.scale {
+        RidgeScale::Relative => damped_cholesky(a, opts.lambda, what, knob)?,
+        RidgeScale::Absolute => shrunk_cholesky(a, opts.lambda * inv_s, what, knob)?,
+    };
     let mut b = faer::Mat::<f64>::zeros(n, 1);
     for i in 0..f {
         b[(i, 0)] = rhs[i] as f64 * inv_s;
     }
     b[(f, 0)] = target_sum * inv_s;
     let w = llt.solve(&b);
-    let out: Vec<f32> = (0..n).map(|i| w[(i, 0)] as f32).collect();
+    let out: Vec<f32> = (0..n)
+        .map(|i| {
+            let x = w[(i, 0)] * std;
+            (if i == f { x + mean } else { x }) as f32
+        })
+        .collect();
     if out.iter().any(|x| !x.is_finite()) {
         return Err(
             "ridge critic fit produced non-finite weights; raise algorithm.ridge_lambda".into(),
@@ -88,6 +162,40 @@ pub fn ridge_readout(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// One feature, four samples, by hand. phi = [0, 1, 2, 3], targets
+    /// [1, 3, 2, 6]: mean 3, unbiased std sqrt(14/3). With X = [phi, 1],
+    /// X^T X = [[14, 6], [6, 4]] and the z-scored targets' X^T y~ =
+    /// [7 / std, 0]. Absolute lambda = 2 on the feature entry only:
+    /// [[16, 6], [6, 4]] beta = [7 / std, 0] gives beta_w = 1 / std,
+    /// i.e. w = 1 after mapping back and b = -1.5 + 3 = 1.5. Relative
+    /// lambda (2 / 4) / (14 / 4) = 1 / 7 is the same shrinkage on the raw
+    /// targets.
+    #[test]
+    fn absolute_and_relative_ridge_with_z_scored_targets_match_a_hand_solve() {
+        let phi = [0.0f32, 1.0, 2.0, 3.0];
+        let t = [1.0f32, 3.0, 2.0, 6.0];
+        let abs = ridge_readout_with(
+            &phi,
+            &t,
+            4,
+            1,
+            &RidgeOptions {
+                lambda: 2.0,
+                scale: RidgeScale::Absolute,
+                standardize: true,
+            },
+        )
+        .unwrap();
+        assert!((abs[0] - 1.0).abs() < 1e-5 && (abs[1] - 1.5).abs() < 1e-5, "{abs:?}");
+        // Raw targets, the same shrinkage: (X^T X + 2 I') beta = X^T t = [25, 12]:
+        // [[16, 6], [6, 4]] beta = [25, 12] -> beta_w = (100 - 72) / 28 = 1, b = 1.5.
+        let rel = ridge_readout(&phi, &t, 4, 1, 1.0 / 7.0).unwrap();
+        assert!((rel[0] - 1.0).abs() < 1e-5 && (rel[1] - 1.5).abs() < 1e-5, "{rel:?}");
+        // Without shrinkage it is least squares: slope 1.4, intercept 0.9.
+        let ols = ridge_readout(&phi, &t, 4, 1, 0.0).unwrap();
+        assert!((ols[0] - 1.4).abs() < 1e-5 && (ols[1] - 0.9).abs() < 1e-5, "{ols:?}");
+    }
 
     #[test]
     fn recovers_an_exact_linear_target() {

@@ -4,7 +4,10 @@
 
 use super::loss::LossCoefs;
 use super::model::ActorCritic;
-use crate::config::{ActorStep, AlgorithmConfig, CriticFit, NATURAL_LR_RANGE, Schedule};
+use crate::config::{
+    ActorStep, AlgorithmConfig, CriticFit, KlEstimator, ModelConfig, NATURAL_LR_RANGE, Schedule,
+    Shuffle,
+};
 use crate::nn::DiagGaussian;
 use crate::nn::gaussian::MIN_STD;
 use crate::optim::{Adam, clip_grad_norm};
@@ -27,12 +30,28 @@ pub struct UpdateStats {
     /// The natural step size after the update (0 when the actor uses Adam).
     #[serde(default)]
     pub natural_learning_rate: f64,
+    /// Minibatch steps taken (fewer than epochs x minibatches after a KL
+    /// early stop).
+    #[serde(default)]
+    pub gradient_steps: u64,
 }
 
 /// rsl_rl's adaptive schedule: divide by 1.5 above twice the target KL,
 /// multiply by 1.5 below half of it, clamped to [1e-5, 1e-2].
 pub fn adapt_learning_rate(lr: f64, kl: f64, desired_kl: f64) -> f64 {
     adapt_learning_rate_within(lr, kl, desired_kl, (1e-5, 1e-2))
+}
+
+/// The RANDPOL authors' once-per-update rule (`schedule = "kl_capped"`).
+pub fn capped_learning_rate(lr: f64, kl: f64, cfg: &AlgorithmConfig) -> f64 {
+    let lr = if kl > cfg.kl_threshold {
+        lr * cfg.lr_scale_down
+    } else if kl < cfg.kl_threshold / 2.0 {
+        lr * cfg.lr_scale_up
+    } else {
+        lr
+    };
+    lr.clamp(cfg.lr_min, cfg.learning_rate)
 }
 
 /// The same rule within other bounds (the natural step's sizes are in other units).
@@ -57,6 +76,9 @@ pub struct PpoUpdate {
     pub natural_learning_rate: f64,
     #[serde(skip)]
     perm: Vec<u32>,
+    /// `[ln min_std, max_log_std]` when the model holds log-stds.
+    #[serde(skip)]
+    log_std_bounds: Option<(f32, f32)>,
 }
 
 impl PpoUpdate {
@@ -68,6 +90,29 @@ impl PpoUpdate {
             shuffle_rng: stream(seed, Stream::Shuffle),
             natural_learning_rate: cfg.natural_learning_rate,
             perm: Vec::new(),
+            log_std_bounds: None,
+        }
+    }
+
+    /// Takes the log-std clamp of a `std_parametrization = "log"` model.
+    pub fn with_model(mut self, model: &ModelConfig) -> Self {
+        if model.std_parametrization == crate::config::StdParametrization::Log {
+            self.log_std_bounds = Some((model.min_std.ln() as f32, model.max_log_std as f32));
+        }
+        self
+    }
+
+    fn shuffle(&mut self, total: usize, mb: usize, minibatches: usize) {
+        self.perm.clear();
+        self.perm.extend(0..total as u32);
+        self.perm.shuffle(&mut self.shuffle_rng);
+        self.perm.truncate(mb * minibatches);
+        // The loss is a mean over each minibatch, so the order inside one does
+        // not change the math; visiting its samples in storage order turns
+        // RANDPOL's random feature reads into a forward sweep the hardware
+        // prefetcher follows.
+        for chunk in self.perm.chunks_mut(mb) {
+            chunk.sort_unstable();
         }
     }
 
@@ -83,7 +128,12 @@ impl PpoUpdate {
         }
         let ridge = cfg.critic_fit == CriticFit::Ridge;
         if ridge {
-            model.fit_critic_ridge(st, cfg.ridge_lambda)?;
+            let opts = super::ridge::RidgeOptions {
+                lambda: cfg.ridge_lambda,
+                scale: cfg.ridge_scale,
+                standardize: cfg.ridge_standardize_returns,
+            };
+            model.fit_critic_ridge(st, &opts, cfg.critic_ema)?;
         }
         let natural = cfg.actor_step == ActorStep::Natural;
         if natural {
@@ -97,18 +147,9 @@ impl PpoUpdate {
                 cfg.num_mini_batches
             ));
         }
-        // One permutation per update, replayed by every epoch; leftovers dropped.
-        self.perm.clear();
-        self.perm.extend(0..total as u32);
-        self.perm.shuffle(&mut self.shuffle_rng);
-        self.perm.truncate(mb * cfg.num_mini_batches);
-        // The loss is a mean over each minibatch, so the order inside one does
-        // not change the math; visiting its samples in storage order turns
-        // RANDPOL's random feature reads into a forward sweep the hardware
-        // prefetcher follows.
-        for chunk in self.perm.chunks_mut(mb) {
-            chunk.sort_unstable();
-        }
+        // rsl_rl: one permutation per update, replayed by every epoch;
+        // leftovers dropped.
+        self.shuffle(total, mb, cfg.num_mini_batches);
 
         let coefs = LossCoefs {
             clip_param: cfg.clip_param as f32,
@@ -117,6 +158,7 @@ impl PpoUpdate {
             inv_batch: 1.0 / mb as f32,
         };
         let std_range = model.std_range();
+        let log_std = model.log_std();
         let a_dim = std_range.len();
         let critic = model.critic_range();
         // With a ridge critic the optimizer and the clip see only the actor part.
@@ -134,13 +176,21 @@ impl PpoUpdate {
         };
         let mut stats = UpdateStats::default();
         let mut std = vec![0.0f32; a_dim];
-        let steps = cfg.num_learning_epochs * cfg.num_mini_batches;
-        let perm = std::mem::take(&mut self.perm);
-        for _epoch in 0..cfg.num_learning_epochs {
+        let mut steps = 0usize;
+        let mut perm = std::mem::take(&mut self.perm);
+        'epochs: for epoch in 0..cfg.num_learning_epochs {
+            if epoch > 0 && cfg.shuffle == Shuffle::EveryEpoch {
+                self.perm = perm;
+                self.shuffle(total, mb, cfg.num_mini_batches);
+                perm = std::mem::take(&mut self.perm);
+            }
             for k in 0..cfg.num_mini_batches {
                 let idx = &perm[k * mb..(k + 1) * mb];
                 let sums = model.minibatch_gradients(st, idx, &coefs);
-                let kl = sums.kl / mb as f64;
+                let kl = match cfg.kl_estimator {
+                    KlEstimator::Analytic => sums.kl,
+                    KlEstimator::Sample => sums.kl_sample,
+                } / mb as f64;
                 if cfg.schedule == Schedule::Adaptive {
                     self.learning_rate =
                         adapt_learning_rate(self.learning_rate, kl, cfg.desired_kl);
@@ -150,7 +200,10 @@ impl PpoUpdate {
                 let (params, grads) = model.params_and_grads();
                 for (j, g) in grads[std_range.clone()].iter_mut().enumerate() {
                     let raw = params[std_range.start + j];
-                    if raw > MIN_STD {
+                    if log_std {
+                        // d(-c_e * entropy)/d(ln std_j) = -c_e
+                        *g = (*g as f64 - cfg.entropy_coef) as f32;
+                    } else if raw > MIN_STD {
                         // d(-c_e * entropy)/d std_j = -c_e / std_j
                         *g += (-cfg.entropy_coef / raw as f64) as f32;
                     } else {
@@ -183,21 +236,34 @@ impl PpoUpdate {
                 let (params, grads) = model.params_and_grads();
                 self.adam
                     .step(params, grads, self.learning_rate, adam_range.clone());
+                if let (true, Some((lo, hi))) = (log_std, self.log_std_bounds) {
+                    for p in &mut params[std_range.clone()] {
+                        *p = p.clamp(lo, hi);
+                    }
+                }
 
                 stats.value_loss += sums.value / mb as f64;
                 stats.surrogate_loss += sums.surrogate / mb as f64;
                 stats.entropy += entropy;
                 stats.kl += kl;
                 stats.clip_fraction += sums.clipped as f64 / mb as f64;
+                steps += 1;
+                if cfg.kl_early_stop && kl > cfg.kl_threshold {
+                    break 'epochs;
+                }
             }
         }
         self.perm = perm;
+        stats.gradient_steps = steps as u64;
         let n = steps as f64;
         stats.value_loss /= n;
         stats.surrogate_loss /= n;
         stats.entropy /= n;
         stats.kl /= n;
         stats.clip_fraction /= n;
+        if cfg.schedule == Schedule::KlCapped {
+            self.learning_rate = capped_learning_rate(self.learning_rate, stats.kl, &cfg);
+        }
         stats.learning_rate = self.learning_rate;
         if natural {
             stats.natural_learning_rate = self.natural_learning_rate;
@@ -211,6 +277,20 @@ impl PpoUpdate {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn capped_schedule_halves_above_the_threshold_and_creeps_up_below_half_of_it() {
+        let cfg = AlgorithmConfig {
+            learning_rate: 3e-4,
+            ..Default::default()
+        };
+        // Defaults: threshold 0.02, x0.5 / x1.02, floor 3e-5, cap = learning_rate.
+        assert!((capped_learning_rate(2e-4, 0.03, &cfg) - 1e-4).abs() < 1e-15);
+        assert!((capped_learning_rate(2e-4, 0.005, &cfg) - 2.04e-4).abs() < 1e-15);
+        assert_eq!(capped_learning_rate(2e-4, 0.015, &cfg), 2e-4);
+        assert_eq!(capped_learning_rate(3e-4, 0.001, &cfg), 3e-4); // at the cap
+        assert_eq!(capped_learning_rate(4e-5, 0.5, &cfg), 3e-5); // floor
+    }
 
     #[test]
     fn learning_rate_schedule_follows_rsl_rl() {

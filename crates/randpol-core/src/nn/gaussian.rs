@@ -13,6 +13,19 @@ pub const MIN_STD: f32 = 1e-6;
 
 pub struct DiagGaussian;
 
+/// The std tensor's name and initial raw value under a parametrization.
+pub fn std_tensor(cfg: &crate::config::ModelConfig) -> (&'static str, f32) {
+    match cfg.std_parametrization {
+        crate::config::StdParametrization::Direct => ("std", cfg.init_std as f32),
+        crate::config::StdParametrization::Log => ("log_std", clamp_log_std(cfg, cfg.init_std.ln())),
+    }
+}
+
+/// The log-std clamp `[ln min_std, max_log_std]` of `std_parametrization = "log"`.
+pub fn clamp_log_std(cfg: &crate::config::ModelConfig, x: f64) -> f32 {
+    x.clamp(cfg.min_std.ln(), cfg.max_log_std) as f32
+}
+
 impl DiagGaussian {
     /// The std actually used for a raw parameter value.
     #[inline]

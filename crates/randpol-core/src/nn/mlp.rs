@@ -166,6 +166,14 @@ impl Mlp {
         }
     }
 
+    /// Sets every layer's bias to zero.
+    pub fn zero_biases(&self, params: &mut [f32]) {
+        for l in 0..self.num_layers() {
+            let (_, br, _, _) = self.layer_ranges(l);
+            params[br].fill(0.0);
+        }
+    }
+
     /// The layers as plain dense layers over `params`, for export.
     pub fn dense_layers<'a>(&self, params: &'a [f32]) -> Vec<DenseLayer<'a>> {
         (0..self.layers.len())
