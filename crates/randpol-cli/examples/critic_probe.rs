@@ -6,7 +6,9 @@
 //! so policy and critic stay fixed), computes the GAE returns the update
 //! would regress on, and fits ridge readouts on random-feature maps of the
 //! stored (normalized) critic observations: RANDPOL's ELU networks at
-//! several widths and init scales, sparse random ELU units (each reading a
+//! several widths and init scales, the RANDPOL authors' construction (a
+//! linear 400 layer on 500 ELU units, sqrt(3) init, zero biases), sparse
+//! random ELU units (each reading a
 //! few inputs), and random Fourier features cos(w x + b),
 //! w ~ N(0, I / bandwidth^2), b ~ U(0, 2 pi). Every fourth env is held out.
 //! The table gives, on the held-out envs, the R^2 of the returns and the
@@ -51,12 +53,28 @@ const CHUNK: usize = 4096;
 
 /// A frozen ELU network of `widths` over `in_dim` inputs, drawn at `scale`.
 fn feature_map(in_dim: usize, widths: &[usize], scale: f32, seed: u64) -> (Mlp, Vec<f32>) {
+    feature_map_with(in_dim, widths, scale, seed, true, false)
+}
+
+/// The same with the choices of the RANDPOL authors' construction: whether
+/// the last layer is activated and whether the biases are zero.
+fn feature_map_with(
+    in_dim: usize,
+    widths: &[usize],
+    scale: f32,
+    seed: u64,
+    activate_output: bool,
+    zero_biases: bool,
+) -> (Mlp, Vec<f32>) {
     let mut layout = ParamLayout::default();
     let mut dims = vec![in_dim];
     dims.extend(widths);
-    let net = Mlp::register(&mut layout, "f", &dims, Activation::Elu, true);
+    let net = Mlp::register(&mut layout, "f", &dims, Activation::Elu, activate_output);
     let mut w = vec![0.0f32; layout.total];
     net.init_uniform_fan_in(&mut stream(seed, Stream::FrozenFeatures), &mut w, scale);
+    if zero_biases {
+        net.zero_biases(&mut w);
+    }
     (net, w)
 }
 
@@ -255,6 +273,18 @@ fn main() -> Result<()> {
         let (phi, f) = (features(&net, &w, &x, s, cd), net.out_dim());
         let map = (scale == 1.0).then(|| FeatureMap::Dense(std::sync::Arc::new((net, w))));
         fits.push((name, phi, f, map));
+    }
+    // The authors' construction (go2-randpol-paper): 500 ELU units drawn at
+    // U(+/- sqrt(3)/sqrt(fan_in)) with zero biases, then a linear map to 400.
+    {
+        let (net, w) = feature_map_with(cd, &[500, 400], 3f32.sqrt(), 1, false, true);
+        let (phi, f) = (features(&net, &w, &x, s, cd), net.out_dim());
+        fits.push((
+            format!("the authors' features {cd}-500-400 (linear 400 layer, sqrt(3) init, zero biases), ridge"),
+            phi,
+            f,
+            Some(FeatureMap::Dense(std::sync::Arc::new((net, w)))),
+        ));
     }
     // The paper's features plus every product of two of the first 12 critic
     // inputs (base linear and angular velocity, gravity, command): the

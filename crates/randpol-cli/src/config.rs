@@ -37,6 +37,10 @@ pub const PRESETS: &[(&str, &str)] = &[
         include_str!("../../../configs/go2-ppo-paper.toml"),
     ),
     (
+        "go2-ppo-paper-flat",
+        include_str!("../../../configs/go2-ppo-paper-flat.toml"),
+    ),
+    (
         "go2-randpol-paper",
         include_str!("../../../configs/go2-randpol-paper.toml"),
     ),
@@ -50,8 +54,8 @@ pub const PRESETS: &[(&str, &str)] = &[
     ),
     ("go2-ppo", include_str!("../../../configs/go2-ppo.toml")),
     (
-        "go2-randpol",
-        include_str!("../../../configs/go2-randpol.toml"),
+        "go2-randpol-mlp-critic",
+        include_str!("../../../configs/go2-randpol-mlp-critic.toml"),
     ),
     (
         "go2-ppo-flat",

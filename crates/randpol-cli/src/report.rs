@@ -19,7 +19,7 @@ use anyhow::{Context, Result, anyhow, bail};
 use clap::Args;
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use randpol_core::config::{AlgorithmKind, RandpolCritic};
+use randpol_core::config::{AlgorithmKind, CriticFit, RandpolCritic};
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
 use std::path::{Component, Path, PathBuf};
@@ -186,6 +186,57 @@ impl Metrics {
         (weight > 0.0).then(|| sum / weight)
     }
 
+    /// The first iteration at which a run meets the walking criterion:
+    /// the command curriculum at its limits and, over the last 100 episodes
+    /// up to that row, `track_lin_vel_xy` at least `min_tracking` and at
+    /// most `max_falls` of the episodes ending in anything but a time-out.
+    pub fn first_walking(&self, c: &WalkingCriterion) -> Option<WalkingPoint> {
+        let col = |n: &str| self.column(n);
+        let (vx, wz) = (
+            col("Curriculum/lin_vel_x_max")?,
+            col("Curriculum/ang_vel_z_max")?,
+        );
+        let (lin, out, eps) = (
+            col("Episode_Reward/track_lin_vel_xy")?,
+            col("Episode_Termination/time_out")?,
+            col(EPISODES)?,
+        );
+        for i in 0..self.rows.len() {
+            let row = &self.rows[i];
+            let at_limits = row[vx].is_some_and(|v| v >= c.lin_vel_x_max - 1e-9)
+                && row[wz].is_some_and(|v| v >= c.ang_vel_z_max - 1e-9);
+            if !at_limits {
+                continue;
+            }
+            let (mut sum_lin, mut sum_out, mut weight) = (0.0, 0.0, 0.0);
+            for r in self.rows[..=i].iter().rev() {
+                let (Some(l), Some(o), Some(n)) = (r[lin], r[out], r[eps]) else {
+                    continue;
+                };
+                if n <= 0.0 {
+                    continue;
+                }
+                sum_lin += l * n;
+                sum_out += o * n;
+                weight += n;
+                if weight >= LAST_EPISODES {
+                    break;
+                }
+            }
+            if weight > 0.0
+                && sum_lin / weight >= c.min_tracking
+                && 1.0 - sum_out / weight <= c.max_falls
+            {
+                return Some(WalkingPoint {
+                    iteration: self.cell(row, "iteration")?.round() as u64,
+                    env_steps: self.cell(row, "total_steps")?,
+                    seconds: self.cell(row, "time_elapsed")?,
+                });
+            }
+        }
+        None
+    }
+
     /// `(iteration, value)` of every row that has `name`.
     pub fn series(&self, name: &str) -> Vec<(u64, f64)> {
         let Some(c) = self.column(name) else {
@@ -196,6 +247,40 @@ impl Metrics {
             .filter_map(|r| Some((self.cell(r, "iteration")?.round() as u64, r[c]?)))
             .collect()
     }
+}
+
+/// What "walking" means for a training run (docs/results.md): the
+/// curriculum's limits reached, tracking and falls over the last 100 episodes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WalkingCriterion {
+    pub lin_vel_x_max: f64,
+    pub ang_vel_z_max: f64,
+    pub min_tracking: f64,
+    pub max_falls: f64,
+}
+
+impl WalkingCriterion {
+    /// For a Go2 run: its own command limits, linear tracking 1.2 (0.8 of
+    /// the term's 1.5, the promotion threshold) and falls under 5%.
+    pub fn for_task(task: &crate::tasks::TaskConfig) -> Option<Self> {
+        match task {
+            crate::tasks::TaskConfig::Go2(c) => Some(Self {
+                lin_vel_x_max: c.commands.lin_vel_x_limit[1],
+                ang_vel_z_max: c.commands.ang_vel_z_limit[1],
+                min_tracking: 1.2,
+                max_falls: 0.05,
+            }),
+            _ => None,
+        }
+    }
+}
+
+/// Where a run first met the walking criterion.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WalkingPoint {
+    pub iteration: u64,
+    pub env_steps: f64,
+    pub seconds: f64,
 }
 
 // ---------------------------------------------------------------------------
@@ -213,6 +298,8 @@ pub struct Run {
     /// Every `algorithm.*` and `model.*` setting, key to value: what runs
     /// of one method must share for their seeds to be pooled.
     pub recipe: BTreeMap<String, String>,
+    /// The walking criterion of its task (Go2 runs only), and where it was met.
+    pub walking: Option<(WalkingCriterion, Option<WalkingPoint>)>,
 }
 
 /// The `algorithm` and `model` tables of a config, `section.key` to value.
@@ -247,13 +334,19 @@ impl Run {
             }
         }
         let cfg = TrainConfig::load(None, Some(&config), &[])?;
+        let metrics = Metrics::read(&metrics)?;
         Ok(Run {
             dir: dir.to_path_buf(),
-            method: Method::of(cfg.algorithm.kind, cfg.model.randpol_critic),
+            method: Method::of(
+                cfg.algorithm.kind,
+                cfg.model.randpol_critic,
+                cfg.algorithm.critic_fit,
+            ),
             size: cfg.model_size(),
-            metrics: Metrics::read(&metrics)?,
             eval: read_eval(&dir.join("eval.json")),
             recipe: recipe_of(&cfg),
+            walking: WalkingCriterion::for_task(&cfg.task).map(|c| (c, metrics.first_walking(&c))),
+            metrics,
         })
     }
 
@@ -283,24 +376,37 @@ fn read_eval(path: &Path) -> Option<[Option<f64>; 5]> {
 /// paper's random features or a trained MLP), in table order.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Method {
+    /// RANDPOL with its critic readout solved in closed form (the authors' recipe).
+    RandpolClosedForm,
     Randpol,
     RandpolMlpCritic,
     Ppo,
 }
 
 impl Method {
-    pub const ALL: [Method; 3] = [Method::Randpol, Method::RandpolMlpCritic, Method::Ppo];
+    pub const ALL: [Method; 4] = [
+        Method::RandpolClosedForm,
+        Method::Randpol,
+        Method::RandpolMlpCritic,
+        Method::Ppo,
+    ];
 
-    pub fn of(kind: AlgorithmKind, critic: RandpolCritic) -> Self {
-        match (kind, critic) {
-            (AlgorithmKind::Ppo, _) => Method::Ppo,
-            (AlgorithmKind::Randpol, RandpolCritic::RandomFeatures) => Method::Randpol,
-            (AlgorithmKind::Randpol, RandpolCritic::Mlp) => Method::RandpolMlpCritic,
+    pub fn of(kind: AlgorithmKind, critic: RandpolCritic, critic_fit: CriticFit) -> Self {
+        match (kind, critic, critic_fit) {
+            (AlgorithmKind::Ppo, _, _) => Method::Ppo,
+            (AlgorithmKind::Randpol, RandpolCritic::RandomFeatures, CriticFit::Ridge) => {
+                Method::RandpolClosedForm
+            }
+            (AlgorithmKind::Randpol, RandpolCritic::RandomFeatures, CriticFit::Sgd) => {
+                Method::Randpol
+            }
+            (AlgorithmKind::Randpol, RandpolCritic::Mlp, _) => Method::RandpolMlpCritic,
         }
     }
 
     pub fn label(self) -> &'static str {
         match self {
+            Method::RandpolClosedForm => "RANDPOL (closed-form critic)",
             Method::Randpol => "RANDPOL",
             Method::RandpolMlpCritic => "RANDPOL (MLP critic)",
             Method::Ppo => "PPO",
@@ -309,6 +415,7 @@ impl Method {
 
     fn colour(self) -> RGBColor {
         match self {
+            Method::RandpolClosedForm => RGBColor(148, 103, 189),
             Method::Randpol => RGBColor(31, 119, 180),
             Method::RandpolMlpCritic => RGBColor(44, 160, 44),
             Method::Ppo => RGBColor(214, 96, 20),
@@ -358,6 +465,9 @@ pub struct CostRow {
     pub seeds: usize,
     /// Seconds per iteration: each run's mean over its iterations, then across runs.
     pub learning_time: Option<Stat>,
+    /// The same without the bootstrap value pass and GAE (the RANDPOL
+    /// authors' definition), for runs that logged `Perf/returns_time`.
+    pub learning_time_no_gae: Option<Stat>,
     pub trainable: Vec<u64>,
     pub total: Vec<u64>,
     pub iterations: Vec<u64>,
@@ -401,6 +511,9 @@ impl Group {
                     .iter()
                     .filter_map(|r| r.metrics.mean("Perf/learning_time")),
             ),
+            learning_time_no_gae: Stat::of(self.runs.iter().filter_map(|r| {
+                Some(r.metrics.mean("Perf/learning_time")? - r.metrics.mean("Perf/returns_time")?)
+            })),
             trainable: self.runs.iter().map(|r| r.size.trainable as u64).collect(),
             total: self.runs.iter().map(|r| r.size.total as u64).collect(),
             iterations: last("iteration"),
@@ -672,6 +785,80 @@ impl Report {
         t
     }
 
+    /// Per run: where it met the walking criterion, or where it stood.
+    pub fn walking_table(&self) -> Option<Table> {
+        let runs: Vec<(&Group, &Run)> = self
+            .groups
+            .iter()
+            .flat_map(|g| g.runs.iter().map(move |r| (g, r)))
+            .filter(|(_, r)| r.walking.is_some())
+            .collect();
+        let first = runs.first()?.1.walking?.0;
+        let mut t = Table {
+            title: format!(
+                "Walking: curriculum at its limits (vx {}, wz {}), linear tracking >= {} and falls < {:.0}% over the last 100 episodes",
+                first.lin_vel_x_max,
+                first.ang_vel_z_max,
+                first.min_tracking,
+                first.max_falls * 100.0
+            ),
+            md_header: [
+                "algorithm",
+                "run",
+                "walked at iteration",
+                "env steps",
+                "wall-clock (s)",
+                "trained env steps",
+            ]
+            .map(String::from)
+            .to_vec(),
+            md_rows: Vec::new(),
+            csv_header: [
+                "algorithm",
+                "run",
+                "iteration",
+                "env_steps",
+                "seconds",
+                "trained_env_steps",
+            ]
+            .map(String::from)
+            .to_vec(),
+            csv_rows: Vec::new(),
+        };
+        for (g, r) in runs {
+            let point = r.walking.and_then(|(_, p)| p);
+            let trained = r
+                .metrics
+                .last("total_steps")
+                .map_or(String::new(), |x| format!("{x:.0}"));
+            let run = r.dir.display().to_string();
+            let (it, steps, secs) = match point {
+                Some(p) => (
+                    p.iteration.to_string(),
+                    format!("{:.0}", p.env_steps),
+                    format!("{:.0}", p.seconds),
+                ),
+                None => (String::new(), String::new(), String::new()),
+            };
+            let md_it = if point.is_some() {
+                it.clone()
+            } else {
+                "not reached".into()
+            };
+            t.md_rows.push(vec![
+                g.label().into(),
+                run.clone(),
+                md_it,
+                steps.clone(),
+                secs.clone(),
+                trained.clone(),
+            ]);
+            t.csv_rows
+                .push(vec![g.label().into(), run, it, steps, secs, trained]);
+        }
+        Some(t)
+    }
+
     pub fn table2(&self) -> Table {
         let mut t = Table {
             title: "Table II: cost and size, mean ± std across seeds".into(),
@@ -679,6 +866,7 @@ impl Report {
                 "algorithm",
                 "seeds",
                 "learning time / iteration (s)",
+                "without GAE (s)",
                 "trainable parameters",
                 "total parameters",
                 "iterations",
@@ -693,6 +881,8 @@ impl Report {
                 "seeds",
                 "learning_time_mean",
                 "learning_time_std",
+                "learning_time_no_gae_mean",
+                "learning_time_no_gae_std",
                 "trainable",
                 "total",
                 "iterations",
@@ -710,6 +900,7 @@ impl Report {
                 g.label().into(),
                 c.seeds.to_string(),
                 md_stat(c.learning_time, 4),
+                md_stat(c.learning_time_no_gae, 4),
                 counts(&c.trainable, true),
                 counts(&c.total, true),
                 counts(&c.iterations, true),
@@ -717,12 +908,15 @@ impl Report {
                 md_stat(c.wall_clock, 1),
             ]);
             let [lt_mean, lt_std] = csv_stat(c.learning_time);
+            let [ln_mean, ln_std] = csv_stat(c.learning_time_no_gae);
             let [wc_mean, wc_std] = csv_stat(c.wall_clock);
             t.csv_rows.push(vec![
                 g.label().into(),
                 c.seeds.to_string(),
                 lt_mean,
                 lt_std,
+                ln_mean,
+                ln_std,
                 counts(&c.trainable, false),
                 counts(&c.total, false),
                 counts(&c.iterations, false),
@@ -742,6 +936,9 @@ impl Report {
         let mut tables = vec![("table1", self.table1()), ("table2", self.table2())];
         if let Some(t) = self.eval_table() {
             tables.push(("eval", t));
+        }
+        if let Some(t) = self.walking_table() {
+            tables.push(("walking", t));
         }
         let mut console = String::new();
         for (name, t) in &tables {
@@ -1065,6 +1262,40 @@ fn draw_panel(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// By hand: row 2 is at the limits but its last 100 episodes (rows 1-2:
+    /// 60 at 1.0 and 50 at 1.4) track 1.18 < 1.2; row 3 (80 at 1.3 and
+    /// row 2's 50 at 1.4 = 130 episodes) tracks 1.338 with falls
+    /// 1 - (80 x 0.95 + 50 x 1) / 130 = 3.1%: walking at iteration 3. Row 4
+    /// alone has 10% falls, so a run ending there with 100 episodes would not.
+    #[test]
+    fn first_walking_pools_the_last_100_episodes_at_the_limits() {
+        let csv = "iteration,total_steps,time_elapsed,Train/episodes,Episode_Reward/track_lin_vel_xy,Episode_Termination/time_out,Curriculum/lin_vel_x_max,Curriculum/ang_vel_z_max
+1,100,10,60,1.0,1.0,0.8,0.8
+2,200,20,50,1.4,1.0,1.0,1.0
+3,300,30,80,1.3,0.95,1.0,1.0
+4,400,40,100,1.5,0.9,1.0,1.0
+";
+        let m = Metrics::parse(csv, "test").unwrap();
+        let c = WalkingCriterion {
+            lin_vel_x_max: 1.0,
+            ang_vel_z_max: 1.0,
+            min_tracking: 1.2,
+            max_falls: 0.05,
+        };
+        let p = m.first_walking(&c).unwrap();
+        assert_eq!((p.iteration, p.env_steps, p.seconds), (3, 300.0, 30.0));
+        // Without row 3, row 4's own 100 episodes fall 10% of the time.
+        let csv4: String = csv
+            .lines()
+            .filter(|l| !l.starts_with("3,"))
+            .map(|l| format!("{l}\n"))
+            .collect();
+        assert_eq!(
+            Metrics::parse(&csv4, "test").unwrap().first_walking(&c),
+            None
+        );
+    }
 
     #[test]
     fn t_quantiles_match_the_tables_and_join_smoothly() {

@@ -215,7 +215,8 @@ mod tests {
 
     #[test]
     fn running_mean_std_style_divides_by_sqrt_var_plus_eps_and_clips() {
-        let mut n = EmpiricalNormalizer::with_style(2, ObsNormalizerStyle::RunningMeanStd, Some(10.0));
+        let mut n =
+            EmpiricalNormalizer::with_style(2, ObsNormalizerStyle::RunningMeanStd, Some(10.0));
         // Column 0: {0, 2} -> mean 1, var 1. Column 1: {5, 5} -> var 0.
         n.update(&[0.0, 5.0, 2.0, 5.0], 2);
         let mut out = [0.0f32; 2];
@@ -242,14 +243,20 @@ mod tests {
         let mut r = vec![1.0f32, 3.0];
         // Returns {1, 3}: std 1; env 1 ends here. 3 is clipped to 2.
         rn.normalize_step(&mut r, &[false, true]);
-        assert!((r[0] - 1.0).abs() < 1e-6 && (r[1] - 2.0).abs() < 1e-6, "{r:?}");
+        assert!(
+            (r[0] - 1.0).abs() < 1e-6 && (r[1] - 2.0).abs() < 1e-6,
+            "{r:?}"
+        );
         assert_eq!(rn.discounted, vec![1.0, 0.0]);
         let mut r = vec![1.0f32, 1.0];
         rn.normalize_step(&mut r, &[false, false]);
         // Returns now {1.5, 1} (env 1 restarted); pooled {1, 3, 1.5, 1}:
         // mean 1.625, var (0.390625 + 1.890625 + 0.015625 + 0.390625) / 4 = 0.671875.
         let s = 0.671875f64.sqrt() as f32;
-        assert!((r[0] - 1.0 / s).abs() < 1e-5 && (r[1] - 1.0 / s).abs() < 1e-5, "{r:?}");
+        assert!(
+            (r[0] - 1.0 / s).abs() < 1e-5 && (r[1] - 1.0 / s).abs() < 1e-5,
+            "{r:?}"
+        );
         assert_eq!(rn.discounted, vec![1.5, 1.0]);
     }
 

@@ -599,7 +599,10 @@ fn forward_yaw_curriculum_in_the_env_and_skipped_checks() {
         env.step(&a);
         seen.push(env.command_ranges().lin_vel_x[1]);
     }
-    assert!(close(seen[28], 0.2, 1e-12) && close(seen[29], 0.4, 1e-12), "{seen:?}");
+    assert!(
+        close(seen[28], 0.2, 1e-12) && close(seen[29], 0.4, 1e-12),
+        "{seen:?}"
+    );
     // Waiting instead promotes on step 15, the first step an episode ends.
     cfg.commands.missed_check = MissedCheck::Wait;
     let mut env = Go2VecEnv::new(&cfg).unwrap();

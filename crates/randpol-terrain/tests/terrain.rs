@@ -205,7 +205,10 @@ fn reference_mix_and_rough_heights_independent_of_difficulty() {
                 hi = hi.max(z);
             }
         }
-        assert!((lo - 0.01).abs() < 1e-6 && (hi - 0.06).abs() < 1e-6, "row {row}: {lo} {hi}");
+        assert!(
+            (lo - 0.01).abs() < 1e-6 && (hi - 0.06).abs() < 1e-6,
+            "row {row}: {lo} {hi}"
+        );
     }
 }
 

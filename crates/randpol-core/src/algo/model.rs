@@ -415,7 +415,11 @@ mod tests {
                 let fan_in = e.shape[1] as f32;
                 let bound = 3f32.sqrt() / fan_in.sqrt();
                 let max = v.iter().fold(0.0f32, |m, x| m.max(x.abs()));
-                assert!(max <= bound && max > 0.6 * bound, "{}: max {max}, bound {bound}", e.name);
+                assert!(
+                    max <= bound && max > 0.6 * bound,
+                    "{}: max {max}, bound {bound}",
+                    e.name
+                );
             }
         }
         let x: Vec<f32> = (0..OBS).map(|i| pattern(i, 2.0)).collect();
@@ -458,7 +462,10 @@ mod tests {
         full.fit_critic_ridge(&st, &opts, 1.0).unwrap();
         ema.fit_critic_ridge(&st, &opts, 0.25).unwrap();
         let r = full.critic_range();
-        let (f, e1) = (full.params()[r.clone()].to_vec(), ema.params()[r.clone()].to_vec());
+        let (f, e1) = (
+            full.params()[r.clone()].to_vec(),
+            ema.params()[r.clone()].to_vec(),
+        );
         assert!(f.iter().any(|x| x.abs() > 1e-3));
         for (a, b) in f.iter().zip(&e1) {
             assert!((0.25 * a - b).abs() < 1e-5 * (1.0 + a.abs()), "{a} {b}");

@@ -541,7 +541,11 @@ impl ActorCritic for RandomFeatureActorCritic {
         let mut std_now = vec![0.0f32; sr.len()];
         self.effective_std(&mut std_now);
         for ((g, d), s) in self.grads[sr].iter_mut().zip(&d_std).zip(&std_now) {
-            *g = if log { (*d * *s as f64) as f32 } else { *d as f32 };
+            *g = if log {
+                (*d * *s as f64) as f32
+            } else {
+                *d as f32
+            };
         }
         sums
     }

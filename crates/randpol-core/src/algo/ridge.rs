@@ -112,7 +112,10 @@ pub fn ridge_readout_with(
     }
     let (mean, std) = if opts.standardize {
         let mean = targets[..s].iter().map(|&t| t as f64).sum::<f64>() / s as f64;
-        let ss: f64 = targets[..s].iter().map(|&t| (t as f64 - mean).powi(2)).sum();
+        let ss: f64 = targets[..s]
+            .iter()
+            .map(|&t| (t as f64 - mean).powi(2))
+            .sum();
         let std = (ss / (s.max(2) - 1) as f64).sqrt().max(1e-6);
         (mean, std)
     } else {
@@ -187,14 +190,23 @@ mod tests {
             },
         )
         .unwrap();
-        assert!((abs[0] - 1.0).abs() < 1e-5 && (abs[1] - 1.5).abs() < 1e-5, "{abs:?}");
+        assert!(
+            (abs[0] - 1.0).abs() < 1e-5 && (abs[1] - 1.5).abs() < 1e-5,
+            "{abs:?}"
+        );
         // Raw targets, the same shrinkage: (X^T X + 2 I') beta = X^T t = [25, 12]:
         // [[16, 6], [6, 4]] beta = [25, 12] -> beta_w = (100 - 72) / 28 = 1, b = 1.5.
         let rel = ridge_readout(&phi, &t, 4, 1, 1.0 / 7.0).unwrap();
-        assert!((rel[0] - 1.0).abs() < 1e-5 && (rel[1] - 1.5).abs() < 1e-5, "{rel:?}");
+        assert!(
+            (rel[0] - 1.0).abs() < 1e-5 && (rel[1] - 1.5).abs() < 1e-5,
+            "{rel:?}"
+        );
         // Without shrinkage it is least squares: slope 1.4, intercept 0.9.
         let ols = ridge_readout(&phi, &t, 4, 1, 0.0).unwrap();
-        assert!((ols[0] - 1.4).abs() < 1e-5 && (ols[1] - 0.9).abs() < 1e-5, "{ols:?}");
+        assert!(
+            (ols[0] - 1.4).abs() < 1e-5 && (ols[1] - 0.9).abs() < 1e-5,
+            "{ols:?}"
+        );
     }
 
     #[test]

@@ -17,7 +17,9 @@ pub struct DiagGaussian;
 pub fn std_tensor(cfg: &crate::config::ModelConfig) -> (&'static str, f32) {
     match cfg.std_parametrization {
         crate::config::StdParametrization::Direct => ("std", cfg.init_std as f32),
-        crate::config::StdParametrization::Log => ("log_std", clamp_log_std(cfg, cfg.init_std.ln())),
+        crate::config::StdParametrization::Log => {
+            ("log_std", clamp_log_std(cfg, cfg.init_std.ln()))
+        }
     }
 }
 

@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# Reproduces "The authors' recipe" in docs/results.md: RANDPOL as the paper's
+# authors' code trains it (go2-randpol-paper-flat: the reference recipe at a
+# 2-core scale on the flat task, 1024 envs x 50 steps), then an ablation
+# that turns its choices off one at a time.
+# 1. The recipe as it stands (initial std 1), seed 1, 40 iterations.
+# 2. The recipe with an initial std of 0.5, three seeds of 220 iterations
+#    (11.3M env steps), each evaluated on the fixed command grid.
+# 3. The ablation: 60 iterations (3.1M env steps) of the std-0.5 recipe with
+#    one choice reverted to randpol's default per run; the base is the
+#    first 60 iterations of step 2's seed 1 (the runs are deterministic).
+# Rerunning skips finished runs.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+make build
+B=./target/release/randpol
+OUT=${OUT:-runs/reference}
+P=go2-randpol-paper-flat
+finished() { [ -f "$1/checkpoints/model_$(printf %06d "$2").safetensors" ]; }
+finished "$OUT/as-is-s1" 40 ||
+  $B train --preset $P --out "$OUT/as-is-s1" --set runner.max_iterations=40
+$B sweep --preset $P --seeds 3 --out "$OUT/std05" --set model.init_std=0.5
+ablate() {
+  local name=$1; shift
+  local args=()
+  for kv in "$@"; do args+=(--set "$kv"); done
+  finished "$OUT/ablation/$name" 60 ||
+    $B train --preset $P --out "$OUT/ablation/$name" --set model.init_std=0.5 \
+      --set runner.max_iterations=60 "${args[@]}"
+}
+ablate sgd-critic algorithm.critic_fit=sgd
+ablate elu-features model.feature_output_activation=true
+ablate fan-in-init model.feature_init_scale=1.0 model.feature_bias_init=uniform
+ablate spec-curriculum task.commands.curriculum_rule=per_term task.commands.curriculum_step=0.1 \
+  task.commands.missed_check=wait task.commands.standing_fraction=0.1
+ablate lambda-1 algorithm.lam=1.0
+ablate direct-std model.std_parametrization=direct
+ablate staggered-starts runner.random_episode_length=true
