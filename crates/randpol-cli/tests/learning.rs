@@ -1,4 +1,4 @@
-//! Learning tests: both algorithms (and RANDPOL with its natural actor step or a trained critic) must lift the mean Pendulum return from
+//! Learning tests: both algorithms (and RANDPOL with its natural actor step, a trained critic or the authors' recipe) must lift the mean Pendulum return from
 //! the random policy's (about -1200) above -400 within 1M env steps, for
 //! each of three fixed seeds.
 
@@ -69,6 +69,40 @@ fn randpol_under_a_trained_mlp_critic_learns_pendulum_for_three_seeds() {
         &[
             "model.randpol_critic=\"mlp\"",
             "model.critic_hidden=[64,64]",
+        ],
+    );
+}
+
+/// The RANDPOL authors' choices (docs/reference-recipe.md) on the
+/// pendulum's own scale: a closed-form critic readout with EMA, a linear
+/// last feature layer on sqrt(3)-scaled units, zero biases and readouts, a
+/// clamped log-std, the capped KL learning rate with early stop, and their
+/// normalizers.
+#[test]
+fn randpol_with_the_authors_recipe_learns_pendulum_for_three_seeds() {
+    check(
+        "pendulum-randpol",
+        &[
+            "model.actor_hidden=[400,400]",
+            "model.critic_hidden=[400,400]",
+            "model.feature_output_activation=false",
+            "model.feature_init_scale=1.7320508075688772",
+            "model.feature_bias_init=\"zero\"",
+            "model.readout_init=\"zero\"",
+            "model.std_parametrization=\"log\"",
+            "algorithm.critic_fit=\"ridge\"",
+            "algorithm.ridge_lambda=1e-2",
+            "algorithm.ridge_scale=\"absolute\"",
+            "algorithm.ridge_standardize_returns=true",
+            "algorithm.critic_ema=0.25",
+            "algorithm.schedule=\"kl_capped\"",
+            "algorithm.kl_early_stop=true",
+            "algorithm.kl_estimator=\"sample\"",
+            "algorithm.shuffle=\"every_epoch\"",
+            "algorithm.obs_normalizer=\"running_mean_std\"",
+            "algorithm.obs_norm_clip=10.0",
+            "algorithm.reward_norm_reset_on_done=true",
+            "algorithm.reward_norm_clip=10.0",
         ],
     );
 }

@@ -17,11 +17,13 @@ use randpol::report::{self, Report, Stat};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-const COLUMNS: [&str; 12] = [
+const COLUMNS: [&str; 13] = [
     "iteration",
     "total_steps",
     "time_elapsed",
     "Perf/learning_time",
+    // 0.01 s in every row: Table II's GAE-free column is 0.01 below.
+    "Perf/returns_time",
     "Train/mean_reward",
     "Train/episodes",
     "Episode_Reward/track_lin_vel_xy",
@@ -68,6 +70,7 @@ fn metrics_csv(s: &Synth) -> String {
             (i * s.steps_per_iteration).to_string(),
             format!("{}", x * s.seconds_per_iteration),
             format!("{}", s.learning_time + 0.001 * (x - (n as f64 + 1.0) / 2.0)),
+            "0.01".to_string(),
         ];
         // The first two iterations finish no episode, as in a real run.
         let early = i <= 2;
@@ -114,7 +117,7 @@ fn write_run(dir: &Path, s: &Synth) {
 fn randpol(phase: f64) -> Synth {
     Synth {
         // The paper's recipe: random-feature critic, 5,225 trainable.
-        preset: "go2-randpol-paper",
+        preset: "go2-randpol-flat-spec-text",
         iterations: 40,
         steps_per_iteration: 1024 * 50,
         seconds_per_iteration: 2.5,
@@ -232,6 +235,27 @@ fn randpol_under_a_trained_critic_is_its_own_group() {
     assert_eq!(labels, ["RANDPOL", "RANDPOL (MLP critic)", "PPO"]);
     let sizes: Vec<usize> = report.groups.iter().map(|g| g.runs.len()).collect();
     assert_eq!(sizes, [2, 1, 3]);
+    // The authors' recipe (closed-form critic readout) is a group of its own, first.
+    let d = root.join("runs").join("randpol-reference-s1");
+    write_run(
+        &d,
+        &Synth {
+            preset: "go2-randpol-paper-flat",
+            ..randpol(0.5)
+        },
+    );
+    dirs.push(d);
+    let report = Report::load(&dirs).unwrap();
+    let labels: Vec<&str> = report.groups.iter().map(|g| g.label()).collect();
+    assert_eq!(
+        labels,
+        [
+            "RANDPOL (closed-form critic)",
+            "RANDPOL",
+            "RANDPOL (MLP critic)",
+            "PPO"
+        ]
+    );
 }
 
 #[test]
@@ -252,7 +276,7 @@ fn a_group_of_two_recipes_names_the_settings_they_differ_in() {
             .map(|g| g.differing_settings())
             .collect::<Vec<_>>()
     );
-    // The paper's RANDPOL and the lambda-1 flat preset are both "RANDPOL".
+    // The SPEC-text RANDPOL and the lambda-1 flat preset are both "RANDPOL".
     let d = root.join("runs").join("randpol-lambda1-s1");
     write_run(
         &d,
@@ -376,6 +400,7 @@ fn table2_counts_parameters_and_averages_learning_time() {
     assert_stat(r.wall_clock, 2, 102.0, 4.0 / std::f64::consts::SQRT_2);
     let p = report.groups[1].cost();
     assert_stat(p.learning_time, 3, 0.075, 0.005);
+    assert_stat(p.learning_time_no_gae, 3, 0.065, 0.005);
     assert_eq!((p.trainable[0], p.total[0]), (377_241, 377_241));
     assert_eq!(p.iterations, [30, 35, 40]);
     // 120, 140, 160 s.
@@ -384,13 +409,13 @@ fn table2_counts_parameters_and_averages_learning_time() {
     let md = report.table2().markdown();
     assert!(
         md.contains(
-            "| RANDPOL | 2 | 0.0550 ± 0.0071 | 5,225 | 459,525 | 40 | 2,048,000 | 102.0 ± 2.8 |"
+            "| RANDPOL | 2 | 0.0550 ± 0.0071 | 0.0450 ± 0.0071 | 5,225 | 459,525 | 40 | 2,048,000 | 102.0 ± 2.8 |"
         ),
         "{md}"
     );
     assert!(
         md.contains(
-            "| PPO | 3 | 0.0750 ± 0.0050 | 377,241 | 377,241 | 30 to 40 | 737,280 to 983,040 | 140.0 ± 20.0 |"
+            "| PPO | 3 | 0.0750 ± 0.0050 | 0.0650 ± 0.0050 | 377,241 | 377,241 | 30 to 40 | 737,280 to 983,040 | 140.0 ± 20.0 |"
         ),
         "{md}"
     );
@@ -441,6 +466,8 @@ fn write_produces_tables_csv_and_figures() {
             "seeds",
             "learning_time_mean",
             "learning_time_std",
+            "learning_time_no_gae_mean",
+            "learning_time_no_gae_std",
             "trainable",
             "total",
             "iterations",
@@ -449,12 +476,13 @@ fn write_produces_tables_csv_and_figures() {
             "wall_clock_std"
         ]
     );
-    assert_eq!(t2[1][4..8], ["5225", "459525", "40", "2048000"]);
+    assert_eq!(t2[1][6..10], ["5225", "459525", "40", "2048000"]);
     assert_eq!(
-        t2[2][4..8],
+        t2[2][6..10],
         ["377241", "377241", "30 to 40", "737280 to 983040"]
     );
-    assert!(close(num(&t2[2][2]), 0.075) && close(num(&t2[2][8]), 140.0));
+    assert!(close(num(&t2[2][2]), 0.075) && close(num(&t2[2][4]), 0.065));
+    assert!(close(num(&t2[2][10]), 140.0));
 
     for f in ["reward.png", "track_lin_vel.png", "track_ang_vel.png"] {
         assert_eq!(common::png_size(&out.join(f)), report::FIGURE_SIZE, "{f}");
@@ -586,7 +614,7 @@ fn the_binary_prints_both_tables_and_writes_next_to_the_runs() {
     assert!(out.contains("| RANDPOL | 2 | 21.500 ± 0.707 |"), "{out}");
     assert!(out.contains("| PPO | 3 | 31.000 ± 3.606 |"), "{out}");
     assert!(
-        out.contains("| RANDPOL | 2 | 0.0550 ± 0.0071 | 5,225 | 459,525 |"),
+        out.contains("| RANDPOL | 2 | 0.0550 ± 0.0071 | 0.0450 ± 0.0071 | 5,225 | 459,525 |"),
         "{out}"
     );
     // The default output folder: the runs' common parent.

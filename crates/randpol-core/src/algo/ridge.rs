@@ -138,16 +138,31 @@ pub fn ridge_readout_with(
     let n = f + 1;
     let inv_s = 1.0 / s as f64;
     let (what, knob) = ("ridge critic fit", "algorithm.ridge_lambda");
-    let llt = match opts.scale {
-        RidgeScale::Relative => damped_cholesky(a, opts.lambda, what, knob)?,
-        RidgeScale::Absolute => shrunk_cholesky(a, opts.lambda * inv_s, what, knob)?,
-    };
     let mut b = faer::Mat::<f64>::zeros(n, 1);
     for i in 0..f {
         b[(i, 0)] = rhs[i] as f64 * inv_s;
     }
     b[(f, 0)] = target_sum * inv_s;
-    let w = llt.solve(&b);
+    let w = match opts.scale {
+        RidgeScale::Relative => damped_cholesky(a, opts.lambda, what, knob)?.solve(&b),
+        RidgeScale::Absolute => {
+            // An absolute lambda is tiny next to the Gram matrix, which is
+            // accumulated in f32: on features of a low-dimensional input it
+            // can come out a rounding error short of positive definite.
+            // Then solve it by LU, as the authors' `torch.linalg.solve` does.
+            let shrink = opts.lambda * inv_s;
+            match shrunk_cholesky(a.clone(), shrink, what, knob) {
+                Ok(llt) => llt.solve(&b),
+                Err(_) => {
+                    let mut a = a;
+                    for i in 0..f {
+                        a[(i, i)] += shrink;
+                    }
+                    a.partial_piv_lu().solve(&b)
+                }
+            }
+        }
+    };
     let out: Vec<f32> = (0..n)
         .map(|i| {
             let x = w[(i, 0)] * std;
