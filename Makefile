@@ -19,10 +19,11 @@ build: setup
 	$(CARGO) build --release --locked
 
 # The main job: RANDPOL itself (both networks frozen random features under
-# trained linear readouts) on the flat Go2 task, then its evaluation on the
-# fixed command grid and the report (tables and figures).
+# trained linear readouts) with its authors' recipe on the flat Go2 task,
+# then its evaluation on the fixed command grid and the report (tables and
+# figures).
 run: build
-	./target/release/randpol train --preset go2-randpol-flat --out $(RUN_DIR)
+	./target/release/randpol train --preset go2-randpol --out $(RUN_DIR)
 	./target/release/randpol eval $(RUN_DIR)
 	./target/release/randpol report $(RUN_DIR) --out $(RUN_DIR)/report
 

@@ -45,6 +45,10 @@ pub const PRESETS: &[(&str, &str)] = &[
         include_str!("../../../configs/go2-randpol-paper.toml"),
     ),
     (
+        "go2-randpol",
+        include_str!("../../../configs/go2-randpol.toml"),
+    ),
+    (
         "go2-randpol-paper-flat",
         include_str!("../../../configs/go2-randpol-paper-flat.toml"),
     ),
