@@ -6,9 +6,9 @@
 # 1. The recipe as it stands (initial std 1), seed 1, 40 iterations.
 # 2. The recipe with an initial std of 0.5, three seeds of 220 iterations
 #    (11.3M env steps), each evaluated on the fixed command grid.
-# 3. The ablation: 60 iterations (3.1M env steps) of the std-0.5 recipe with
+# 3. The ablation: 40 iterations (2.0M env steps) of the std-0.5 recipe with
 #    one choice reverted to randpol's default per run; the base is the
-#    first 60 iterations of step 2's seed 1 (the runs are deterministic).
+#    first 40 iterations of step 2's seeds 1 and 2 (the runs are deterministic).
 # Rerunning skips finished runs.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -24,9 +24,9 @@ ablate() {
   local name=$1; shift
   local args=()
   for kv in "$@"; do args+=(--set "$kv"); done
-  finished "$OUT/ablation/$name" 60 ||
+  finished "$OUT/ablation/$name" 40 ||
     $B train --preset $P --out "$OUT/ablation/$name" --set model.init_std=0.5 \
-      --set runner.max_iterations=60 "${args[@]}"
+      --set runner.max_iterations=40 "${args[@]}"
 }
 ablate sgd-critic algorithm.critic_fit=sgd
 ablate elu-features model.feature_output_activation=true

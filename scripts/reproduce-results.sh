@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Reproduces docs/results.md: on the flat Go2 task, three seeds each, at a
 # scale that fits a 2-core machine (512 envs):
-# - RANDPOL with the paper's recipe (random-feature critic; the
-#   go2-randpol-paper preset's algorithm on the flat task): 200 iterations x
+# - RANDPOL with the recipe pinned from the paper's text (random-feature
+#   critic stepped by Adam; go2-randpol-flat-spec-text): 200 iterations x
 #   50 steps = 5.1M env steps;
 # - RANDPOL's actor under a trained MLP critic (the go2-randpol-flat-mlp-critic
 #   preset):
