@@ -9,6 +9,9 @@
 # 3. The ablation: 40 iterations (2.0M env steps) of the std-0.5 recipe with
 #    one choice reverted to randpol's default per run; the base is the
 #    first 40 iterations of step 2's seeds 1 and 2 (the runs are deterministic).
+# 4. PPO on the same task and budget (go2-ppo-paper-flat: 1024 envs x 24
+#    steps x 460 iterations = 11.3M env steps), initial std 0.5, seed 1,
+#    evaluated.
 # Rerunning skips finished runs.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -36,3 +39,6 @@ ablate spec-curriculum task.commands.curriculum_rule=per_term task.commands.curr
 ablate lambda-1 algorithm.lam=1.0
 ablate direct-std model.std_parametrization=direct
 ablate staggered-starts runner.random_episode_length=true
+finished "$OUT/ppo-std05-s1" 460 ||
+  $B train --preset go2-ppo-paper-flat --out "$OUT/ppo-std05-s1" --set model.init_std=0.5
+[ -f "$OUT/ppo-std05-s1/eval.json" ] || $B eval "$OUT/ppo-std05-s1"
