@@ -235,18 +235,7 @@ impl ActorCritic for MlpActorCritic {
         self.actor.add_gradients(&self.mb_actor_ws, &mut self.grads);
         self.critic
             .add_gradients(&self.mb_critic_ws, &mut self.grads);
-        let sr = self.std_range();
-        // A log-std's gradient is the std's times the std (chain rule).
-        let log = self.log_std();
-        let mut std_now = vec![0.0f32; sr.len()];
-        self.effective_std(&mut std_now);
-        for ((g, d), s) in self.grads[sr].iter_mut().zip(&dstd).zip(&std_now) {
-            *g = if log {
-                (*d * *s as f64) as f32
-            } else {
-                *d as f32
-            };
-        }
+        self.set_std_gradient(&dstd);
         sums
     }
 }

@@ -120,6 +120,24 @@ pub trait ActorCritic: Send {
     /// networks on them; RANDPOL keeps features instead).
     fn needs_stored_observations(&self) -> bool;
 
+    /// Writes the loss gradient with respect to the std, `d_std`, into the
+    /// gradient buffer in the std tensor's own units: as is for a direct
+    /// std, times the std for a log-std (chain rule).
+    fn set_std_gradient(&mut self, d_std: &[f64]) {
+        let sr = self.std_range();
+        let log = self.log_std();
+        let mut std_now = vec![0.0f32; sr.len()];
+        self.effective_std(&mut std_now);
+        let (_, grads) = self.params_and_grads();
+        for ((g, d), s) in grads[sr].iter_mut().zip(d_std).zip(&std_now) {
+            *g = if log {
+                (*d * *s as f64) as f32
+            } else {
+                *d as f32
+            };
+        }
+    }
+
     /// The std in use (the raw parameter clamped positive, or the
     /// exponential of the log-std).
     fn effective_std(&self, out: &mut [f32]) {
