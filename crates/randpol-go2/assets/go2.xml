@@ -2,8 +2,8 @@
   Unitree Go2 for randpol, written for this project.
 
   Masses, inertias, link offsets, joint ranges and collision-shape sizes are
-  the published Go2 numbers collected in shared/reference/go2-model-facts.md
-  (sections 1-4). Everything else here is a choice made for learning
+  the published Go2 numbers (Unitree's Go2 description files and
+  datasheet). Everything else here is a choice made for learning
   velocity tracking fast on CPU; the reasons sit next to each choice.
 
   Names matter: crates/randpol-go2/src/model.rs refers to every body, joint,
