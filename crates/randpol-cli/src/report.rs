@@ -237,14 +237,16 @@ impl Metrics {
         None
     }
 
-    /// `(iteration, value)` of every row that has `name`.
+    /// `(env steps, value)` of every row that has `name`. Curves are drawn
+    /// against env steps, not iterations, because RANDPOL's and PPO's
+    /// iterations collect different numbers of steps (50 vs 24 per env).
     pub fn series(&self, name: &str) -> Vec<(u64, f64)> {
         let Some(c) = self.column(name) else {
             return Vec::new();
         };
         self.rows
             .iter()
-            .filter_map(|r| Some((self.cell(r, "iteration")?.round() as u64, r[c]?)))
+            .filter_map(|r| Some((self.cell(r, "total_steps")?.round() as u64, r[c]?)))
             .collect()
     }
 }
@@ -526,20 +528,21 @@ impl Group {
         }
     }
 
-    /// Per iteration, the mean of `column` across the runs that logged it
-    /// there, with a 95% band where at least two did.
+    /// Per env-step count, the mean of `column` across the runs that logged
+    /// it there, with a 95% band where at least two did. Seeds of one group
+    /// share envs and steps per iteration, so their rows line up.
     pub fn curve(&self, column: &str) -> Vec<CurvePoint> {
         let mut at: BTreeMap<u64, Vec<f64>> = BTreeMap::new();
         for run in &self.runs {
-            for (it, v) in run.metrics.series(column) {
-                at.entry(it).or_default().push(v);
+            for (steps, v) in run.metrics.series(column) {
+                at.entry(steps).or_default().push(v);
             }
         }
         at.into_iter()
-            .map(|(it, v)| {
+            .map(|(steps, v)| {
                 let s = Stat::of(v).expect("every entry holds a value");
                 CurvePoint {
-                    iteration: it,
+                    env_steps: steps,
                     n: s.n,
                     mean: s.mean,
                     half_width: s.ci95(),
@@ -551,7 +554,7 @@ impl Group {
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CurvePoint {
-    pub iteration: u64,
+    pub env_steps: u64,
     pub n: usize,
     pub mean: f64,
     /// `t_{0.975, n-1} * std / sqrt(n)`; `None` for a single run.
@@ -1177,6 +1180,10 @@ fn padded(lo: f64, hi: f64) -> (f64, f64) {
     (lo - 0.05 * span, hi + 0.05 * span)
 }
 
+fn millions(steps: u64) -> f64 {
+    steps as f64 / 1e6
+}
+
 fn draw_panel(
     area: &DrawingArea<BitMapBackend<'_>, Shift>,
     panel: &Panel,
@@ -1184,7 +1191,7 @@ fn draw_panel(
     let points = || panel.curves.iter().flat_map(|c| c.points.iter());
     let has_data = points().next().is_some();
     let (x0, x1) = points().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
-        let x = p.iteration as f64;
+        let x = millions(p.env_steps);
         (a.min(x), b.max(x))
     });
     let (y0, y1) = points().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
@@ -1206,15 +1213,15 @@ fn draw_panel(
         .build_cartesian_2d(x0..x1, y0..y1)?;
     chart
         .configure_mesh()
-        .x_desc("iteration")
-        .x_label_formatter(&|x| format!("{x:.0}"))
+        .x_desc("env steps (millions)")
+        .x_label_formatter(&|x| format!("{x:.1}"))
         .y_desc(panel.y_desc.as_str())
         .label_style(("sans-serif", 16))
         .axis_desc_style(("sans-serif", 18))
         .light_line_style(RGBColor(235, 235, 235))
         .draw()?;
     for c in panel.curves.iter().filter(|c| !c.points.is_empty()) {
-        // A band per stretch of iterations logged by two or more runs.
+        // A band per stretch of env steps logged by two or more runs.
         let mut stretch: Vec<&CurvePoint> = Vec::new();
         let mut bands: Vec<Vec<&CurvePoint>> = Vec::new();
         for p in &c.points {
@@ -1229,17 +1236,17 @@ fn draw_panel(
         chart.draw_series(bands.into_iter().filter(|b| !b.is_empty()).map(|b| {
             let upper = b
                 .iter()
-                .map(|p| (p.iteration as f64, p.mean + p.half_width.unwrap_or(0.0)));
+                .map(|p| (millions(p.env_steps), p.mean + p.half_width.unwrap_or(0.0)));
             let lower = b
                 .iter()
                 .rev()
-                .map(|p| (p.iteration as f64, p.mean - p.half_width.unwrap_or(0.0)));
+                .map(|p| (millions(p.env_steps), p.mean - p.half_width.unwrap_or(0.0)));
             Polygon::new(upper.chain(lower).collect::<Vec<_>>(), fill)
         }))?;
         let colour = c.colour;
         chart
             .draw_series(LineSeries::new(
-                c.points.iter().map(|p| (p.iteration as f64, p.mean)),
+                c.points.iter().map(|p| (millions(p.env_steps), p.mean)),
                 colour.stroke_width(2),
             ))?
             .label(c.label.as_str())

@@ -496,20 +496,22 @@ fn write_produces_tables_csv_and_figures() {
 }
 
 #[test]
-fn curves_average_the_runs_that_reach_each_iteration() {
+fn curves_average_the_runs_that_reach_each_env_step_count() {
     let root = common::temp_dir("report-curves");
     let report = Report::load(&make_runs(&root)).unwrap();
     let ppo = &report.groups[1];
     let runs = synth_runs();
     let curve = ppo.curve("Train/mean_reward");
-    // Iterations 1 and 2 have no reward in any run.
-    assert_eq!(curve.first().unwrap().iteration, 3);
-    assert_eq!(curve.last().unwrap().iteration, 40);
+    // Iterations 1 and 2 have no reward in any run; x is env steps
+    // (1024 envs x 24 steps per PPO iteration).
+    let at = |it: u64| it * 1024 * 24;
+    assert_eq!(curve.first().unwrap().env_steps, at(3));
+    assert_eq!(curve.last().unwrap().env_steps, at(40));
     // Past 35 only the 40-iteration run: its value, no band.
     let last = curve.last().unwrap();
     assert_eq!((last.n, last.mean, last.half_width), (1, 35.0, None));
     // At 30 all three: A's last row (28) and B's and C's generic values.
-    let at30 = curve.iter().find(|p| p.iteration == 30).unwrap();
+    let at30 = curve.iter().find(|p| p.env_steps == at(30)).unwrap();
     let v = [
         28.0,
         generic_reward(&runs[2].1, 30),
@@ -522,7 +524,7 @@ fn curves_average_the_runs_that_reach_each_iteration() {
     // t_{0.975, 2} = 4.302653.
     assert!((at30.half_width.unwrap() - 4.302653 * sd / 3.0f64.sqrt()).abs() < 1e-5);
     // Between 31 and 35 two runs (B, C).
-    let at33 = curve.iter().find(|p| p.iteration == 33).unwrap();
+    let at33 = curve.iter().find(|p| p.env_steps == at(33)).unwrap();
     assert_eq!(at33.n, 2);
     let _ = std::fs::remove_dir_all(&root);
 }
