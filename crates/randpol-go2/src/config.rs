@@ -9,6 +9,9 @@ use std::f64::consts::PI;
 
 use serde::{Deserialize, Serialize};
 
+/// The reward weights are declared with their terms in `rewards.rs`.
+pub use crate::rewards::RewardWeights;
+
 /// A closed interval `[lo, hi]`, written as a two-element array.
 pub type Range = [f64; 2];
 
@@ -155,76 +158,6 @@ impl Default for CommandConfig {
             curriculum_rule: CurriculumRule::PerTerm,
             missed_check: MissedCheck::Wait,
         }
-    }
-}
-
-/// Weights of the 16 reward terms (go2-task-sources.md table A6). Each term
-/// adds `func * weight * step_dt`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct RewardWeights {
-    pub track_lin_vel_xy: f64,
-    pub track_ang_vel_z: f64,
-    pub base_linear_velocity: f64,
-    pub base_angular_velocity: f64,
-    pub joint_vel: f64,
-    pub joint_acc: f64,
-    pub joint_torques: f64,
-    pub action_rate: f64,
-    pub dof_pos_limits: f64,
-    pub energy: f64,
-    pub flat_orientation_l2: f64,
-    pub joint_pos: f64,
-    pub feet_air_time: f64,
-    pub air_time_variance: f64,
-    pub feet_slide: f64,
-    pub undesired_contacts: f64,
-}
-
-impl Default for RewardWeights {
-    fn default() -> Self {
-        Self {
-            track_lin_vel_xy: 1.5,
-            track_ang_vel_z: 0.75,
-            base_linear_velocity: -2.0,
-            base_angular_velocity: -0.05,
-            joint_vel: -0.001,
-            joint_acc: -2.5e-7,
-            joint_torques: -2e-4,
-            action_rate: -0.1,
-            dof_pos_limits: -10.0,
-            energy: -2e-5,
-            flat_orientation_l2: -2.5,
-            joint_pos: -0.7,
-            feet_air_time: 0.1,
-            air_time_variance: -1.0,
-            feet_slide: -0.1,
-            undesired_contacts: -1.0,
-        }
-    }
-}
-
-impl RewardWeights {
-    /// The weights in [`crate::rewards::REWARD_TERMS`] order.
-    pub fn as_array(&self) -> [f64; crate::rewards::NUM_TERMS] {
-        [
-            self.track_lin_vel_xy,
-            self.track_ang_vel_z,
-            self.base_linear_velocity,
-            self.base_angular_velocity,
-            self.joint_vel,
-            self.joint_acc,
-            self.joint_torques,
-            self.action_rate,
-            self.dof_pos_limits,
-            self.energy,
-            self.flat_orientation_l2,
-            self.joint_pos,
-            self.feet_air_time,
-            self.air_time_variance,
-            self.feet_slide,
-            self.undesired_contacts,
-        ]
     }
 }
 

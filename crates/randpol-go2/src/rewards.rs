@@ -1,43 +1,76 @@
-//! The 16 reward terms of Unitree RL Lab's Go2 velocity task
-//! (go2-task-sources.md table A6) as pure functions of a step's quantities,
-//! so that each can be checked on constructed values without MuJoCo.
+//! The 16 reward terms of Unitree RL Lab's Go2 velocity task (docs/task.md,
+//! "Rewards") as pure functions of a step's quantities, so that each can be
+//! checked on constructed values without MuJoCo.
 //!
 //! Every function returns the *unweighted* term; the env multiplies by the
 //! weight and the policy step (0.02 s), as Isaac Lab's reward manager does.
 //! All joint arrays are in policy order.
+//!
+//! A term is declared once, in the [`reward_terms!`] list at the end of
+//! this file: its name (the config key `task.rewards.<name>` and the log key
+//! `Episode_Reward/<name>`), its default weight and how it is computed.
+//! The weights struct, the names, the index enum and [`compute`] are all
+//! generated from that list, so adding a term touches this file only and a
+//! term cannot get its neighbour's weight.
+
+use serde::{Deserialize, Serialize};
 
 use crate::{NUM_JOINTS, NUM_LEGS};
 
-pub const NUM_TERMS: usize = 16;
+/// Declares the reward terms: `name: default_weight => |inputs| value`.
+/// Generates [`Term`], [`NUM_TERMS`], [`REWARD_TERMS`], [`RewardWeights`]
+/// (with `Default` and `as_array`) and [`compute`], all in declaration
+/// order.
+macro_rules! reward_terms {
+    ($( $(#[doc = $doc:literal])* $name:ident : $weight:expr => |$x:ident| $value:expr ),+ $(,)?) => {
+        /// A reward term's index in [`RewardTerms`] and
+        /// [`RewardWeights::as_array`].
+        #[allow(non_camel_case_types)]
+        #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+        #[repr(usize)]
+        pub enum Term {
+            $( $name ),+
+        }
 
-/// Term names, in the order of [`RewardTerms`] and of
-/// [`crate::config::RewardWeights::as_array`]; logged as
-/// `Episode_Reward/<name>`.
-pub const REWARD_TERMS: [&str; NUM_TERMS] = [
-    "track_lin_vel_xy",
-    "track_ang_vel_z",
-    "base_linear_velocity",
-    "base_angular_velocity",
-    "joint_vel",
-    "joint_acc",
-    "joint_torques",
-    "action_rate",
-    "dof_pos_limits",
-    "energy",
-    "flat_orientation_l2",
-    "joint_pos",
-    "feet_air_time",
-    "air_time_variance",
-    "feet_slide",
-    "undesired_contacts",
-];
+        pub const NUM_TERMS: usize = [$( Term::$name ),+].len();
+
+        /// Term names in declaration order; logged as `Episode_Reward/<name>`.
+        pub const REWARD_TERMS: [&str; NUM_TERMS] = [$( stringify!($name) ),+];
+
+        /// Weights of the reward terms (`task.rewards.<name>`). Each term
+        /// adds `value * weight * step_dt`.
+        #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+        #[serde(deny_unknown_fields, default)]
+        pub struct RewardWeights {
+            $( $(#[doc = $doc])* pub $name: f64, )+
+        }
+
+        impl Default for RewardWeights {
+            fn default() -> Self {
+                Self { $( $name: $weight ),+ }
+            }
+        }
+
+        impl RewardWeights {
+            /// The weights in [`REWARD_TERMS`] order.
+            pub fn as_array(&self) -> [f64; NUM_TERMS] {
+                [$( self.$name ),+]
+            }
+        }
+
+        /// All raw terms, in [`REWARD_TERMS`] order.
+        pub fn compute(inputs: &RewardInputs) -> RewardTerms {
+            [$( { let $x = inputs; $value } ),+]
+        }
+    };
+}
 
 /// Raw term values in [`REWARD_TERMS`] order.
 pub type RewardTerms = [f64; NUM_TERMS];
 
 /// Index of the two tracking terms (the curriculum reads their sums).
-pub const TRACK_LIN: usize = 0;
-pub const TRACK_ANG: usize = 1;
+pub const TRACK_LIN: usize = Term::track_lin_vel_xy as usize;
+pub const TRACK_ANG: usize = Term::track_ang_vel_z as usize;
 
 /// `std^2` of both tracking kernels (std = sqrt(0.25)).
 pub const TRACKING_STD_SQ: f64 = 0.25;
@@ -185,28 +218,6 @@ pub fn feet_slide(contact: &[bool], foot_speed_xy: &[f64]) -> f64 {
         .sum()
 }
 
-/// All 16 raw terms.
-pub fn compute(x: &RewardInputs) -> RewardTerms {
-    [
-        track_lin_vel_xy(x.command, x.lin_vel_b),
-        track_ang_vel_z(x.command, x.ang_vel_b),
-        lin_vel_z_l2(x.lin_vel_b),
-        ang_vel_xy_l2(x.ang_vel_b),
-        sum_sq(&x.qd),
-        sum_sq(&x.qdd),
-        sum_sq(&x.tau),
-        action_rate_l2(&x.action, &x.prev_action),
-        joint_pos_limits(&x.q, &x.soft_limits),
-        energy(&x.qd, &x.tau),
-        flat_orientation_l2(x.gravity_b),
-        joint_position_penalty(x.command, x.lin_vel_b, &x.q, &x.q_default),
-        feet_air_time(x.command, &x.first_contact, &x.last_air_time),
-        air_time_variance(&x.last_air_time, &x.last_contact_time),
-        feet_slide(&x.foot_contact, &x.foot_speed_xy),
-        f64::from(x.undesired_contacts),
-    ]
-}
-
 /// Soft limits from hard `[lo, hi]` ranges: the same middle, 0.9 of the width.
 pub fn soft_limits(hard: &[[f64; 2]; NUM_JOINTS]) -> [[f64; 2]; NUM_JOINTS] {
     hard.map(|[lo, hi]| {
@@ -214,4 +225,39 @@ pub fn soft_limits(hard: &[[f64; 2]; NUM_JOINTS]) -> [[f64; 2]; NUM_JOINTS] {
         let half = 0.5 * (hi - lo) * SOFT_JOINT_LIMIT_FACTOR;
         [mid - half, mid + half]
     })
+}
+
+reward_terms! {
+    /// Tracking of the commanded (vx, vy), exp(-err^2 / 0.25).
+    track_lin_vel_xy: 1.5 => |x| track_lin_vel_xy(x.command, x.lin_vel_b),
+    /// Tracking of the commanded yaw rate, exp(-err^2 / 0.25).
+    track_ang_vel_z: 0.75 => |x| track_ang_vel_z(x.command, x.ang_vel_b),
+    /// Vertical base velocity squared (Isaac Lab's `lin_vel_z_l2`).
+    base_linear_velocity: -2.0 => |x| lin_vel_z_l2(x.lin_vel_b),
+    /// Roll and pitch rates squared (`ang_vel_xy_l2`).
+    base_angular_velocity: -0.05 => |x| ang_vel_xy_l2(x.ang_vel_b),
+    /// Joint velocities squared.
+    joint_vel: -0.001 => |x| sum_sq(&x.qd),
+    /// Joint accelerations squared.
+    joint_acc: -2.5e-7 => |x| sum_sq(&x.qdd),
+    /// Applied joint torques squared.
+    joint_torques: -2e-4 => |x| sum_sq(&x.tau),
+    /// Change of the action since the last step, squared.
+    action_rate: -0.1 => |x| action_rate_l2(&x.action, &x.prev_action),
+    /// Distance outside the soft joint limits.
+    dof_pos_limits: -10.0 => |x| joint_pos_limits(&x.q, &x.soft_limits),
+    /// Mechanical power, sum |qd| |tau|.
+    energy: -2e-5 => |x| energy(&x.qd, &x.tau),
+    /// Horizontal components of gravity in the base frame, squared.
+    flat_orientation_l2: -2.5 => |x| flat_orientation_l2(x.gravity_b),
+    /// Distance from the default pose, five times while standing still.
+    joint_pos: -0.7 => |x| joint_position_penalty(x.command, x.lin_vel_b, &x.q, &x.q_default),
+    /// Air time beyond 0.5 s at each touchdown, while asked to move.
+    feet_air_time: 0.1 => |x| feet_air_time(x.command, &x.first_contact, &x.last_air_time),
+    /// Variance across the feet of air and contact times.
+    air_time_variance: -1.0 => |x| air_time_variance(&x.last_air_time, &x.last_contact_time),
+    /// Horizontal speed of the feet in contact.
+    feet_slide: -0.1 => |x| feet_slide(&x.foot_contact, &x.foot_speed_xy),
+    /// Bodies other than the feet and base touching the ground.
+    undesired_contacts: -1.0 => |x| f64::from(x.undesired_contacts),
 }

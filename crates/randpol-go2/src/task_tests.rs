@@ -106,6 +106,32 @@ fn standing_inputs() -> RewardInputs {
     }
 }
 
+/// The one declaration in `rewards.rs` links name, config key, weight and
+/// term: the TOML keys are the log names in order, and each weight sits at
+/// its term's index (the 16 values of Unitree RL Lab's table, by hand).
+#[test]
+fn each_reward_term_is_declared_once_with_its_weight() {
+    use rewards::{REWARD_TERMS, Term};
+    let w = crate::config::RewardWeights::default();
+    let toml = toml::to_string(&w).unwrap();
+    let keys: Vec<&str> = toml
+        .lines()
+        .map(|l| l.split(" = ").next().unwrap())
+        .collect();
+    assert_eq!(keys, REWARD_TERMS);
+    let expected = [
+        1.5, 0.75, -2.0, -0.05, -0.001, -2.5e-7, -2e-4, -0.1, -10.0, -2e-5, -2.5, -0.7, 0.1, -1.0,
+        -0.1, -1.0,
+    ];
+    assert_eq!(w.as_array(), expected);
+    assert_eq!(w.as_array()[Term::feet_slide as usize], w.feet_slide);
+    assert_eq!(REWARD_TERMS[Term::joint_pos as usize], "joint_pos");
+    let e = toml::from_str::<crate::config::RewardWeights>("joint_poss = 1.0")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("joint_poss"), "{e}");
+}
+
 #[test]
 fn perfect_tracking_pays_the_full_weight() {
     let w = crate::config::RewardWeights::default();
