@@ -9,14 +9,19 @@
 //! checkpoint a resume starts from) and a new column (the task's extras
 //! appear when the first episode ends, so the header grows a few times at
 //! the start of a run).
+//!
+//! [`Metrics`] reads the file back for `randpol report`.
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result, anyhow, bail};
 use randpol_core::checkpoint::write_atomic;
+use randpol_core::log_keys::*;
 use std::collections::HashMap;
 use std::fmt::Write as _;
 use std::fs::File;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
+
+use crate::report::{EPISODES, LAST_EPISODES, WalkingCriterion, WalkingPoint};
 
 pub struct MetricsCsv {
     path: PathBuf,
@@ -74,7 +79,7 @@ impl MetricsCsv {
         let mut used = 0;
         if let Some(header) = lines.next() {
             let columns: Vec<&str> = header.split(',').collect();
-            let Some(it_col) = columns.iter().position(|c| *c == "iteration") else {
+            let Some(it_col) = columns.iter().position(|c| *c == ITERATION) else {
                 bail!(
                     "{} has no `iteration` column; it was not written by randpol train",
                     m.path.display()
@@ -342,5 +347,187 @@ mod tests {
         let e = MetricsCsv::open(p.clone(), 5).err().unwrap();
         assert!(e.to_string().contains("iteration"), "{e}");
         assert_eq!(std::fs::read_to_string(&p).unwrap(), "a,b\n1,2\n");
+    }
+}
+
+// ---------------------------------------------------------------------------
+// Reading
+
+/// A run's `metrics.csv`: one row per iteration, `None` for an empty cell.
+#[derive(Debug, Clone)]
+pub struct Metrics {
+    columns: Vec<String>,
+    rows: Vec<Vec<Option<f64>>>,
+}
+
+impl Metrics {
+    pub fn read(path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("cannot read {}", path.display()))?;
+        Self::parse(&text, &path.display().to_string())
+    }
+
+    /// Parses the CSV that `randpol train` writes (`origin` names it in errors).
+    pub fn parse(text: &str, origin: &str) -> Result<Self> {
+        let mut lines = text.lines().filter(|l| !l.trim().is_empty());
+        let header = lines
+            .next()
+            .ok_or_else(|| anyhow!("{origin} is empty (no header row, no iterations)"))?;
+        let columns: Vec<String> = header.split(',').map(|c| c.trim().to_string()).collect();
+        if !columns.iter().any(|c| c == ITERATION) {
+            bail!("{origin}: the header has no `iteration` column");
+        }
+        let mut rows = Vec::new();
+        for (i, line) in lines.enumerate() {
+            let cells: Vec<&str> = line.split(',').collect();
+            if cells.len() != columns.len() {
+                bail!(
+                    "{origin}, line {}: {} cells, the header has {}",
+                    i + 2,
+                    cells.len(),
+                    columns.len()
+                );
+            }
+            let row = cells
+                .iter()
+                .zip(&columns)
+                .map(|(cell, col)| {
+                    let cell = cell.trim();
+                    if cell.is_empty() {
+                        return Ok(None);
+                    }
+                    cell.parse::<f64>().map(Some).map_err(|_| {
+                        anyhow!(
+                            "{origin}, line {}: `{cell}` in {col} is not a number",
+                            i + 2
+                        )
+                    })
+                })
+                .collect::<Result<Vec<_>>>()?;
+            rows.push(row);
+        }
+        if rows.is_empty() {
+            bail!("{origin} has a header but no iterations");
+        }
+        let m = Metrics { columns, rows };
+        if m.rows.iter().any(|r| m.cell(r, ITERATION).is_none()) {
+            bail!("{origin}: a row has no iteration number");
+        }
+        Ok(m)
+    }
+
+    fn column(&self, name: &str) -> Option<usize> {
+        self.columns.iter().position(|c| c == name)
+    }
+
+    fn cell(&self, row: &[Option<f64>], name: &str) -> Option<f64> {
+        row[self.column(name)?]
+    }
+
+    pub fn num_rows(&self) -> usize {
+        self.rows.len()
+    }
+
+    /// The value of `name` in the last row that has one.
+    pub fn last(&self, name: &str) -> Option<f64> {
+        let c = self.column(name)?;
+        self.rows.iter().rev().find_map(|r| r[c])
+    }
+
+    /// Mean of `name` over every row that has it.
+    pub fn mean(&self, name: &str) -> Option<f64> {
+        let c = self.column(name)?;
+        let v: Vec<f64> = self.rows.iter().filter_map(|r| r[c]).collect();
+        (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+    }
+
+    /// `name` over the last 100 finished episodes: each row holds the mean
+    /// over the episodes that ended in its iteration, so trailing rows are
+    /// pooled with their episode counts as weights. Without an episode count
+    /// column the last logged value stands in.
+    pub fn last_episodes_mean(&self, name: &str) -> Option<f64> {
+        let c = self.column(name)?;
+        let Some(e) = self.column(EPISODES) else {
+            return self.last(name);
+        };
+        let (mut sum, mut weight) = (0.0, 0.0);
+        for row in self.rows.iter().rev() {
+            let (Some(v), Some(n)) = (row[c], row[e]) else {
+                continue;
+            };
+            if n <= 0.0 {
+                continue;
+            }
+            sum += v * n;
+            weight += n;
+            if weight >= LAST_EPISODES {
+                break;
+            }
+        }
+        (weight > 0.0).then(|| sum / weight)
+    }
+
+    /// The first iteration at which a run meets the walking criterion:
+    /// the command curriculum at its limits and, over the last 100 episodes
+    /// up to that row, `track_lin_vel_xy` at least `min_tracking` and at
+    /// most `max_falls` of the episodes ending in anything but a time-out.
+    pub fn first_walking(&self, c: &WalkingCriterion) -> Option<WalkingPoint> {
+        let col = |n: &str| self.column(n);
+        let (vx, wz) = (
+            col("Curriculum/lin_vel_x_max")?,
+            col("Curriculum/ang_vel_z_max")?,
+        );
+        let (lin, out, eps) = (
+            col("Episode_Reward/track_lin_vel_xy")?,
+            col("Episode_Termination/time_out")?,
+            col(EPISODES)?,
+        );
+        for i in 0..self.rows.len() {
+            let row = &self.rows[i];
+            let at_limits = row[vx].is_some_and(|v| v >= c.lin_vel_x_max - 1e-9)
+                && row[wz].is_some_and(|v| v >= c.ang_vel_z_max - 1e-9);
+            if !at_limits {
+                continue;
+            }
+            let (mut sum_lin, mut sum_out, mut weight) = (0.0, 0.0, 0.0);
+            for r in self.rows[..=i].iter().rev() {
+                let (Some(l), Some(o), Some(n)) = (r[lin], r[out], r[eps]) else {
+                    continue;
+                };
+                if n <= 0.0 {
+                    continue;
+                }
+                sum_lin += l * n;
+                sum_out += o * n;
+                weight += n;
+                if weight >= LAST_EPISODES {
+                    break;
+                }
+            }
+            if weight > 0.0
+                && sum_lin / weight >= c.min_tracking
+                && 1.0 - sum_out / weight <= c.max_falls
+            {
+                return Some(WalkingPoint {
+                    iteration: self.cell(row, ITERATION)?.round() as u64,
+                    env_steps: self.cell(row, TOTAL_STEPS)?,
+                    seconds: self.cell(row, TIME_ELAPSED)?,
+                });
+            }
+        }
+        None
+    }
+
+    /// `(env steps, value)` of every row that has `name`. Curves are drawn
+    /// against env steps, not iterations, because RANDPOL's and PPO's
+    /// iterations collect different numbers of steps (50 vs 24 per env).
+    pub fn series(&self, name: &str) -> Vec<(u64, f64)> {
+        let Some(c) = self.column(name) else {
+            return Vec::new();
+        };
+        self.rows
+            .iter()
+            .filter_map(|r| Some((self.cell(r, TOTAL_STEPS)?.round() as u64, r[c]?)))
+            .collect()
     }
 }

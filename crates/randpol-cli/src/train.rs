@@ -7,6 +7,7 @@
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use randpol_core::checkpoint;
+use randpol_core::log_keys::*;
 use randpol_core::runner::{IterationLog, OnPolicyRunner};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -115,9 +116,9 @@ pub fn list_checkpoints(run_dir: &Path) -> Vec<(usize, PathBuf)> {
 /// the event file does not repeat as a scalar.
 fn row(log: &IterationLog, steps_per_iter: usize, elapsed: f64) -> Vec<(String, f64)> {
     let mut r = vec![
-        ("iteration".to_string(), log.iteration as f64),
-        ("total_steps".to_string(), log.total_steps as f64),
-        ("time_elapsed".to_string(), elapsed),
+        (ITERATION.to_string(), log.iteration as f64),
+        (TOTAL_STEPS.to_string(), log.total_steps as f64),
+        (TIME_ELAPSED.to_string(), elapsed),
     ];
     r.extend(log.scalars(steps_per_iter));
     r
@@ -270,7 +271,7 @@ pub fn run(args: TrainArgs) -> Result<Outcome> {
         .with_context(|| format!("cannot write {}", events.path().display()))?;
     let steps_per_iter = runner.steps_per_iteration();
     let max_it = cfg.runner.max_iterations;
-    let elapsed_before = metrics.last("time_elapsed").unwrap_or(0.0);
+    let elapsed_before = metrics.last(TIME_ELAPSED).unwrap_or(0.0);
     // Installed only now: until here nothing needs saving, and a signal's
     // default action ends setup (the MuJoCo build, say) at once.
     if let Err(e) = interrupt::install() {
@@ -354,7 +355,7 @@ pub fn run(args: TrainArgs) -> Result<Outcome> {
             log.total_steps,
             or_dash(log.mean_reward, 2),
             or_dash(log.mean_episode_length, 1),
-            metrics.mean("Perf/learning_time").unwrap_or(0.0),
+            metrics.mean(PERF_LEARNING_TIME).unwrap_or(0.0),
             crate::group_thousands(trainable),
             crate::group_thousands(total),
             elapsed_before + start.elapsed().as_secs_f64(),

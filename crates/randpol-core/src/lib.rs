@@ -14,6 +14,7 @@
 //! - [`storage`]: rollout storage and GAE.
 //! - [`algo`]: the PPO loss, the two actor-critic models, the update.
 //! - [`runner`]: collection, learning, episode statistics, resumable state.
+//! - [`log_keys`]: the names of the logged scalars, shared by writer and readers.
 //! - [`checkpoint`]: atomic safetensors checkpoints.
 //! - [`config`]: serde configs that reject unknown keys.
 
@@ -27,6 +28,7 @@ pub mod checkpoint;
 pub mod config;
 pub mod env;
 pub mod linalg;
+pub mod log_keys;
 pub mod nn;
 pub mod normalizer;
 pub mod optim;

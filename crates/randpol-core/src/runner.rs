@@ -121,38 +121,36 @@ pub struct IterationLog {
 impl IterationLog {
     /// Every scalar under rsl_rl's TensorBoard names.
     pub fn scalars(&self, steps_per_iteration: usize) -> Vec<(String, f64)> {
+        use crate::log_keys::*;
         let mut v = vec![
-            ("Loss/value".to_string(), self.update.value_loss),
-            ("Loss/surrogate".to_string(), self.update.surrogate_loss),
-            ("Loss/entropy".to_string(), self.update.entropy),
-            ("Loss/learning_rate".to_string(), self.update.learning_rate),
-            ("Policy/mean_std".to_string(), self.update.mean_std),
-            ("Policy/kl".to_string(), self.update.kl),
+            (LOSS_VALUE.to_string(), self.update.value_loss),
+            (LOSS_SURROGATE.to_string(), self.update.surrogate_loss),
+            (LOSS_ENTROPY.to_string(), self.update.entropy),
+            (LOSS_LEARNING_RATE.to_string(), self.update.learning_rate),
+            (POLICY_MEAN_STD.to_string(), self.update.mean_std),
+            (POLICY_KL.to_string(), self.update.kl),
+            (POLICY_CLIP_FRACTION.to_string(), self.update.clip_fraction),
+            (PERF_COLLECTION_TIME.to_string(), self.collection_time),
+            (PERF_LEARNING_TIME.to_string(), self.learning_time),
+            (PERF_RETURNS_TIME.to_string(), self.returns_time),
             (
-                "Policy/clip_fraction".to_string(),
-                self.update.clip_fraction,
-            ),
-            ("Perf/collection_time".to_string(), self.collection_time),
-            ("Perf/learning_time".to_string(), self.learning_time),
-            ("Perf/returns_time".to_string(), self.returns_time),
-            (
-                "Perf/total_fps".to_string(),
+                PERF_TOTAL_FPS.to_string(),
                 steps_per_iteration as f64 / (self.collection_time + self.learning_time).max(1e-12),
             ),
         ];
         if self.update.natural_learning_rate > 0.0 {
             v.push((
-                "Loss/natural_learning_rate".into(),
+                LOSS_NATURAL_LEARNING_RATE.into(),
                 self.update.natural_learning_rate,
             ));
         }
         if let Some(r) = self.mean_reward {
-            v.push(("Train/mean_reward".into(), r));
+            v.push((TRAIN_MEAN_REWARD.into(), r));
         }
         if let Some(l) = self.mean_episode_length {
-            v.push(("Train/mean_episode_length".into(), l));
+            v.push((TRAIN_MEAN_EPISODE_LENGTH.into(), l));
         }
-        v.push(("Train/episodes".into(), self.episodes_finished as f64));
+        v.push((TRAIN_EPISODES.into(), self.episodes_finished as f64));
         for (k, m) in self.extras.means() {
             v.push((k.to_string(), m));
         }
