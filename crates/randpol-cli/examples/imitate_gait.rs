@@ -79,11 +79,7 @@ fn run_policy(
     let eps = first_episodes(&mut env, act)?;
     let n = eps.len() as f64;
     let err = eps.iter().map(|e| e.error_vel_xy).sum::<f64>() / n;
-    let falls = eps
-        .iter()
-        .filter(|e| e.causes[1] || e.causes[2] || e.causes[3])
-        .count() as f64
-        / n;
+    let falls = eps.iter().filter(|e| e.causes.fell()).count() as f64 / n;
     let len = eps.iter().map(|e| e.length as f64).sum::<f64>() / n;
     Ok((err, falls, len))
 }

@@ -266,7 +266,7 @@ fn eval_go2(
         policy.mean_actions(obs, n, actions)
     })?;
     let grid = eval_grid();
-    let fell = |e: &randpol_go2::env::EpisodeSummary| e.causes[1] || e.causes[2] || e.causes[3];
+    let fell = |e: &randpol_go2::env::EpisodeSummary| e.causes.fell();
     let term =
         |e: &randpol_go2::env::EpisodeSummary, name: &str| e.reward_term(name).unwrap_or(f64::NAN);
     let summarize = |idx: &[usize], command: [f64; 3]| CommandResult {

@@ -14,7 +14,7 @@
   <compiler angle="radian" autolimits="true"/>
 
   <!--
-    timestep 0.005: the task's physics step (SPEC section 2: 200 Hz, four
+    timestep 0.005: the task's physics step (docs/task.md, Overview: 200 Hz, four
     per policy step).
 
     implicitfast: velocity-dependent forces (joint damping) are integrated
@@ -50,7 +50,7 @@
       <!--
         armature 0.01 stands in for the motor rotors, which have no bodies
         here; frictionloss 0.2 and damping 0.1 are unitree_mujoco's values
-        (SPEC section 2).
+        (docs/task.md, Overview).
       -->
       <joint damping="0.1" armature="0.01" frictionloss="0.2"/>
       <!--
@@ -250,7 +250,7 @@
   </actuator>
 
   <!--
-    "home": the task's default pose (SPEC section 2), legs in qpos order
+    "home": the task's default pose (docs/task.md, Actions), legs in qpos order
     FL FR RL RR, each hip thigh calf, with the base level and the lowest foot
     just clear of the floor, so a reset starts without penetration.
   -->

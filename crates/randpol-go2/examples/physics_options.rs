@@ -20,19 +20,17 @@ use std::f64::consts::PI;
 use std::time::Instant;
 
 use randpol_go2::mujoco_rs::prelude::*;
-use randpol_go2::{
-    DEFAULT_POSE, GO2_XML, Go2Ids, Go2Model, LEGS, NUM_JOINTS, NUM_LEGS, TORQUE_LIMITS,
-};
+use randpol_go2::{DEFAULT_POSE, GO2_XML, Go2Ids, Go2Model, LEGS, NUM_JOINTS, NUM_LEGS};
 
 const KP: f64 = 25.0;
 const KD: f64 = 0.5;
 
 fn pd_step(data: &mut MjData<&MjModel>, ids: &Go2Ids, target: &[f64; NUM_JOINTS]) {
-    for i in 0..NUM_JOINTS {
+    let actuator = randpol_go2::env::PdActuator::new(KP, KD);
+    for (i, &t) in target.iter().enumerate() {
         let q = data.qpos()[ids.joint_qpos_adr[i]];
         let qd = data.qvel()[ids.joint_dof_adr[i]];
-        let tau = KP * (target[i] - q) - KD * qd;
-        data.ctrl_mut()[ids.actuators[i]] = tau.clamp(-TORQUE_LIMITS[i], TORQUE_LIMITS[i]);
+        data.ctrl_mut()[ids.actuators[i]] = actuator.torque(i, t, q, qd);
     }
     data.step();
 }

@@ -13,8 +13,9 @@ use randpol_core::env::VecEnv;
 use rayon::prelude::*;
 use serde::Serialize;
 
+use crate::env::PdActuator;
 use crate::mujoco_rs::prelude::*;
-use crate::{DEFAULT_POSE, Go2TaskConfig, Go2VecEnv, NUM_JOINTS, TORQUE_LIMITS};
+use crate::{DEFAULT_POSE, Go2TaskConfig, Go2VecEnv, NUM_JOINTS};
 
 /// One row of the table.
 #[derive(Debug, Clone, Serialize)]
@@ -68,7 +69,8 @@ pub fn measure(cfg: &Go2TaskConfig, steps: usize, rounds: usize) -> Result<Throu
         .map_err(|e| e.to_string())?;
     let dec = cfg.decimation;
     let ids = env.ids().clone();
-    let (kp, kd) = (cfg.kp, cfg.kd);
+    // The task's PD law and motor limits, without the torque-speed curve.
+    let actuator = PdActuator::new(cfg.kp, cfg.kd);
     let min_len = (envs / (4 * threads)).max(1);
     let mut floor_block = || {
         let t = Instant::now();
@@ -76,12 +78,10 @@ pub fn measure(cfg: &Go2TaskConfig, steps: usize, rounds: usize) -> Result<Throu
             for _ in 0..steps {
                 datas.par_iter_mut().with_min_len(min_len).for_each(|d| {
                     for _ in 0..dec {
-                        for i in 0..NUM_JOINTS {
+                        for (i, &target) in DEFAULT_POSE.iter().enumerate() {
                             let q = d.qpos()[ids.joint_qpos_adr[i]];
                             let qd = d.qvel()[ids.joint_dof_adr[i]];
-                            let tau = kp * (DEFAULT_POSE[i] - q) - kd * qd;
-                            d.ctrl_mut()[ids.actuators[i]] =
-                                tau.clamp(-TORQUE_LIMITS[i], TORQUE_LIMITS[i]);
+                            d.ctrl_mut()[ids.actuators[i]] = actuator.torque(i, target, q, qd);
                         }
                         d.step();
                     }

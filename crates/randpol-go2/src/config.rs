@@ -1,6 +1,6 @@
 //! Configuration of the Go2 velocity-tracking task. Every default is the
-//! number SPEC.md section 2 pins (Unitree RL Lab's `Unitree-Go2-Velocity`
-//! with the paper's command ranges).
+//! number docs/task.md gives (Unitree RL Lab's `Unitree-Go2-Velocity` with
+//! the paper's command ranges).
 //!
 //! Unknown keys are rejected at every level so that a misspelt option fails
 //! loudly instead of silently keeping its default.
@@ -43,7 +43,7 @@ pub struct Go2TaskConfig {
     /// PD damping (N m s / rad).
     pub kd: f64,
     /// Also clip each torque to Unitree's Go2HV torque-speed curve
-    /// (go2-task-sources.md A5): below 13.5 rad/s the limit is 20.2 N m when
+    /// (docs/task.md, Actions): below 13.5 rad/s the limit is 20.2 N m when
     /// torque and velocity point the same way and 23.4 N m when they oppose;
     /// above, it falls linearly to 0 at 30 rad/s. The motor limits
     /// (23.7 / 45.43 N m) always apply as well.
@@ -120,7 +120,8 @@ pub struct CommandConfig {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum CurriculumRule {
-    /// Unitree RL Lab's `lin_vel_cmd_levels` as SPEC states it: vx and wz
+    /// Unitree RL Lab's `lin_vel_cmd_levels` as docs/task.md (Commands)
+    /// states it: vx and wz
     /// each widen by `curriculum_step` on both sides when their own tracking
     /// term passes the threshold.
     #[default]

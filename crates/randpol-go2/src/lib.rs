@@ -10,7 +10,7 @@
 //! binaries run without `LD_LIBRARY_PATH`. The linker script in
 //! `mujoco-link/` explains why mujoco-rs is pointed there.
 
-// The task: `config` (every number of SPEC.md section 2), `rewards` (the 16
+// The task (docs/task.md): `config` (its every number), `rewards` (the 16
 // terms as pure functions), `env` (the batched env on MuJoCo), `bench` (its
 // throughput against the physics floor).
 pub mod bench;

@@ -1,7 +1,7 @@
 use super::*;
 use mujoco_rs::prelude::*;
 
-/// The task's PD gains (SPEC section 2).
+/// The task's PD gains (docs/task.md, Actions).
 const KP: f64 = 25.0;
 const KD: f64 = 0.5;
 
@@ -16,11 +16,11 @@ fn mjs(n: i64) -> usize {
 /// One physics step of the task's actuation: the PD law on `target`,
 /// clipped to the motor limits, written as torques.
 fn pd_step(data: &mut MjData<&MjModel>, ids: &Go2Ids, target: &[f64; NUM_JOINTS]) {
-    for i in 0..NUM_JOINTS {
+    let actuator = env::PdActuator::new(KP, KD);
+    for (i, &t) in target.iter().enumerate() {
         let q = data.qpos()[ids.joint_qpos_adr[i]];
         let qd = data.qvel()[ids.joint_dof_adr[i]];
-        let tau = KP * (target[i] - q) - KD * qd;
-        data.ctrl_mut()[ids.actuators[i]] = tau.clamp(-TORQUE_LIMITS[i], TORQUE_LIMITS[i]);
+        data.ctrl_mut()[ids.actuators[i]] = actuator.torque(i, t, q, qd);
     }
     data.step();
 }
@@ -58,7 +58,7 @@ fn total_mass_is_the_published_one() {
 fn joint_ranges_axes_and_dynamics() {
     let go2 = load();
     let (m, ids) = (&go2.model, &go2.ids);
-    // go2-model-facts.md section 1.3: same for left and right.
+    // docs/task.md, Actions: the same for left and right.
     let hip = [-1.0472, 1.0472];
     let front_thigh = [-1.5708, 3.4907];
     let rear_thigh = [-0.5236, 4.5379];

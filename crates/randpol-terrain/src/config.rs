@@ -1,4 +1,4 @@
-//! The terrain's configuration (SPEC section 2, "Terrain").
+//! The terrain's configuration (docs/task.md, Terrain).
 
 use serde::{Deserialize, Serialize};
 
@@ -32,8 +32,9 @@ pub struct TerrainProportions {
 
 impl Default for TerrainProportions {
     fn default() -> Self {
-        // SPEC names the four types but no weights; equal shares keep every
-        // type present at every difficulty row.
+        // The paper names the four types but no weights (docs/task.md,
+        // Terrain); equal shares keep every type present at every
+        // difficulty row.
         Self {
             flat: 0.25,
             random_rough: 0.25,
@@ -82,9 +83,10 @@ pub struct TerrainConfig {
     pub border_width: f64,
     pub proportions: TerrainProportions,
     /// Random-rough peak height at difficulty 0 and 1, m. Isaac Lab samples
-    /// its noise range independently of difficulty; SPEC's curriculum needs
-    /// the rough columns to get harder with the row, so here the bound
-    /// a(d) = lo + (hi - lo) d grows and heights are drawn in [0, a(d)].
+    /// its noise range independently of difficulty; the terrain curriculum
+    /// (docs/task.md, Terrain) needs the rough columns to get harder with
+    /// the row, so here the bound a(d) = lo + (hi - lo) d grows and heights
+    /// are drawn in [0, a(d)].
     pub rough_noise_range: [f64; 2],
     /// Whether the rough bound grows with difficulty (above). When false,
     /// every rough tile draws its heights in `rough_noise_range` itself, at
@@ -114,11 +116,12 @@ pub struct TerrainConfig {
     /// An origin's height is the highest sample within this half-width of the
     /// tile centre (Isaac Lab's 1 m), so a robot never spawns inside a bump.
     pub origin_half_extent: f64,
-    /// Initial curriculum levels are uniform in [0, max_init_level]. SPEC is
-    /// silent; 1 is Unitree RL Lab's value (its curriculum rule is SPEC's, and
-    /// its commands also start small), where Isaac Lab's Go2 uses 5. While
-    /// commands are at most 0.2 m/s nobody can walk the 4 m that promotes, so
-    /// starting low keeps early training on near-flat ground.
+    /// Initial curriculum levels are uniform in [0, max_init_level]. 1 is
+    /// Unitree RL Lab's value (docs/task.md, Terrain: its curriculum rule is
+    /// the one used here, and its commands also start small), where Isaac
+    /// Lab's Go2 uses 5. While commands are at most 0.2 m/s nobody can walk
+    /// the 4 m that promotes, so starting low keeps early training on
+    /// near-flat ground.
     pub max_init_level: usize,
     /// Depth of MuJoCo's hfield base box below the lowest point, m.
     pub hfield_base: f64,

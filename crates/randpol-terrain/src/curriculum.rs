@@ -1,4 +1,5 @@
-//! Per-env terrain level (row) and column, and SPEC's promotion rule.
+//! Per-env terrain level (row) and column, and the promotion rule of
+//! docs/task.md (Terrain).
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -72,7 +73,7 @@ impl TerrainCurriculum {
                 .all(|(o, t)| *o == t.origin)
     }
 
-    /// SPEC's rule at reset, for the envs in `env_ids`:
+    /// The rule of docs/task.md (Terrain) at reset, for the envs in `env_ids`:
     /// promote when `distance_walked[k]` (|root_xy - origin_xy| at the end of
     /// the episode) exceeds half a tile; otherwise demote when it is below
     /// half of `commanded_distance[k]` (|command_xy| x the episode length,

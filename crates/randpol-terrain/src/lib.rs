@@ -1,4 +1,4 @@
-//! Procedural terrain for the Go2 task (SPEC section 2, "Terrain"): a grid
+//! Procedural terrain for the Go2 task (docs/task.md, Terrain): a grid
 //! of 8 m tiles, 10 difficulty rows x 20 columns of flat, random-rough and
 //! pyramid slope up / down tiles, as one height grid with the origin of every
 //! tile, exported as MuJoCo hfield data; plus the terrain curriculum that

@@ -1,0 +1,79 @@
+//! The actuator (docs/task.md, Actions): the joint PD law, the motor torque
+//! limits that always apply, and Unitree's Go2HV torque-speed curve that
+//! `task.torque_speed_curve` adds. [`PdActuator::torque`] is the one place a
+//! PD torque is computed: the env's physics steps, the throughput floor of
+//! `bench` and the model tests all call it.
+
+use crate::TORQUE_LIMITS;
+use crate::config::Go2TaskConfig;
+
+/// Unitree Go2HV torque-speed curve constants (docs/task.md, Actions).
+const CURVE_KNEE_SPEED: f64 = 13.5;
+const CURVE_NO_LOAD_SPEED: f64 = 30.0;
+const CURVE_TORQUE_SAME_DIR: f64 = 20.2;
+const CURVE_TORQUE_OPPOSED: f64 = 23.4;
+
+/// The torque-speed limit (N m) for torque `tau` at joint speed `qd`.
+pub fn torque_speed_limit(tau: f64, qd: f64) -> f64 {
+    let y = if tau * qd > 0.0 {
+        CURVE_TORQUE_SAME_DIR
+    } else {
+        CURVE_TORQUE_OPPOSED
+    };
+    let s = qd.abs();
+    if s < CURVE_KNEE_SPEED {
+        y
+    } else {
+        y * ((CURVE_NO_LOAD_SPEED - s) / (CURVE_NO_LOAD_SPEED - CURVE_KNEE_SPEED)).max(0.0)
+    }
+}
+
+/// The PD law `kp (target - q) - kd qd` with its limits: the joint's motor
+/// limit ([`TORQUE_LIMITS`]) and, when `torque_speed_curve` is on, the
+/// torque-speed curve ([`torque_speed_limit`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PdActuator {
+    /// Stiffness (N m / rad).
+    pub kp: f64,
+    /// Damping (N m s / rad).
+    pub kd: f64,
+    pub torque_speed_curve: bool,
+}
+
+impl PdActuator {
+    /// Gains `kp`, `kd`, clipped to the motor limits only.
+    pub fn new(kp: f64, kd: f64) -> Self {
+        Self {
+            kp,
+            kd,
+            torque_speed_curve: false,
+        }
+    }
+
+    /// The task's actuator: `task.kp`, `task.kd`, `task.torque_speed_curve`.
+    pub fn from_config(cfg: &Go2TaskConfig) -> Self {
+        Self {
+            kp: cfg.kp,
+            kd: cfg.kd,
+            torque_speed_curve: cfg.torque_speed_curve,
+        }
+    }
+
+    /// The unclipped PD torque towards `target` at position `q`, velocity `qd`.
+    #[inline]
+    pub fn pd(&self, target: f64, q: f64, qd: f64) -> f64 {
+        self.kp * (target - q) - self.kd * qd
+    }
+
+    /// The torque joint `joint` (policy order) applies: the PD torque,
+    /// clipped to the limits.
+    #[inline]
+    pub fn torque(&self, joint: usize, target: f64, q: f64, qd: f64) -> f64 {
+        let tau = self.pd(target, q, qd);
+        let mut lim = TORQUE_LIMITS[joint];
+        if self.torque_speed_curve {
+            lim = lim.min(torque_speed_limit(tau, qd));
+        }
+        tau.clamp(-lim, lim)
+    }
+}
