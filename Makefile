@@ -23,7 +23,7 @@ build: setup
 # then its evaluation on the fixed command grid and the report (tables and
 # figures).
 run: build
-	./target/release/randpol train --preset go2-randpol --out $(RUN_DIR)
+	./target/release/randpol train --preset go2-flat-randpol --out $(RUN_DIR)
 	./target/release/randpol eval $(RUN_DIR)
 	./target/release/randpol report $(RUN_DIR) --out $(RUN_DIR)/report
 

@@ -1,16 +1,16 @@
 #!/usr/bin/env bash
 # Reproduces "The authors' recipe" in docs/results.md: RANDPOL as the paper's
-# authors' code trains it (go2-randpol-paper-flat: the reference recipe at a
-# 2-core scale on the flat task, 1024 envs x 50 steps), then an ablation
-# that turns its choices off one at a time.
+# authors' code trains it (go2-flat-randpol-reference: the reference recipe
+# at a 2-core scale on the flat task, 1024 envs x 50 steps), then an
+# ablation that turns its choices off one at a time.
 # 1. The recipe as it stands (initial std 1), seed 1, 40 iterations.
 # 2. The recipe with an initial std of 0.5, three seeds of 220 iterations
 #    (11.3M env steps), each evaluated on the fixed command grid.
 # 3. The ablation: 40 iterations (2.0M env steps) of the std-0.5 recipe with
 #    one choice reverted to randpol's default per run; the base is the
 #    first 40 iterations of step 2's seeds 1 and 2 (the runs are deterministic).
-# 4. PPO on the same task and budget (go2-ppo-paper-flat: 1024 envs x 24
-#    steps x 460 iterations = 11.3M env steps), initial std 0.5, seed 1,
+# 4. PPO on the same task and budget (go2-flat-ppo-reference: 1024 envs x
+#    24 steps x 460 iterations = 11.3M env steps), initial std 0.5, seed 1,
 #    evaluated.
 # Rerunning skips finished runs.
 set -euo pipefail
@@ -18,7 +18,7 @@ cd "$(dirname "$0")/.."
 make build
 B=./target/release/randpol
 OUT=${OUT:-runs/reference}
-P=go2-randpol-paper-flat
+P=go2-flat-randpol-reference
 finished() { [ -f "$1/checkpoints/model_$(printf %06d "$2").safetensors" ]; }
 finished "$OUT/as-is-s1" 40 ||
   $B train --preset $P --out "$OUT/as-is-s1" --set runner.max_iterations=40
@@ -40,5 +40,5 @@ ablate lambda-1 algorithm.lam=1.0
 ablate direct-std model.std_parametrization=direct
 ablate staggered-starts runner.random_episode_length=true
 finished "$OUT/ppo-std05-s1" 460 ||
-  $B train --preset go2-ppo-paper-flat --out "$OUT/ppo-std05-s1" --set model.init_std=0.5
+  $B train --preset go2-flat-ppo-reference --out "$OUT/ppo-std05-s1" --set model.init_std=0.5
 [ -f "$OUT/ppo-std05-s1/eval.json" ] || $B eval "$OUT/ppo-std05-s1"
