@@ -204,18 +204,21 @@ fn main() -> Result<()> {
     checkpoint::load(&ckpt, &mut runner)?;
     runner.restore_observations();
     let n_envs = runner.env.spec().num_envs;
-    let cd = runner.storage.critic_obs_dim;
+    let cd = runner.algo.storage.critic_obs_dim;
     let (mut x, mut y, mut v, mut env_of) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let mut rollouts = Vec::new();
     for _ in 0..iterations {
         runner.collect().map_err(|e| anyhow::anyhow!(e))?;
         runner.compute_returns();
-        let st = &runner.storage;
+        let st = &runner.algo.storage;
         let s = st.num_samples();
         let last_critic_in = runner.critic_inputs().to_vec();
         let mut last_v = vec![0.0f32; n_envs];
-        runner.model.values(&last_critic_in, n_envs, &mut last_v);
-        let st = &runner.storage;
+        runner
+            .algo
+            .model
+            .values(&last_critic_in, n_envs, &mut last_v);
+        let st = &runner.algo.storage;
         rollouts.push(Rollout {
             storage: st.clone(),
             last_critic_in,
@@ -404,7 +407,7 @@ fn advantages(r: &Rollout, values: &[f32], last_values: &[f32], gamma: f32, lam:
 
 /// The actor's frozen features of every sample plus a constant 1, `[S, F + 1]`.
 fn actor_features(runner: &OnPolicyRunner, obs: &[f32], s: usize) -> (Vec<f32>, usize) {
-    let layers = runner.model.policy_layers();
+    let layers = runner.model().policy_layers();
     let hidden = &layers[..layers.len() - 1];
     let mut h = obs.to_vec();
     for l in hidden {
@@ -427,7 +430,9 @@ fn actor_features(runner: &OnPolicyRunner, obs: &[f32], s: usize) -> (Vec<f32>, 
         }
         h = out;
     }
-    let f = hidden.last().map_or(runner.storage.obs_dim, |l| l.out_dim);
+    let f = hidden
+        .last()
+        .map_or(runner.algo.storage.obs_dim, |l| l.out_dim);
     let mut phi = Vec::with_capacity(s * (f + 1));
     for row in h.chunks_exact(f) {
         phi.extend_from_slice(row);
@@ -452,7 +457,7 @@ fn gradient_table(
     cd: usize,
 ) -> Result<()> {
     let gamma = runner.algo_cfg.gamma as f32;
-    let a = runner.storage.action_dim;
+    let a = runner.algo.storage.action_dim;
     // Per rollout: features, and the score factor (a - mu) / sigma^2.
     let per_rollout: Vec<(Vec<f32>, usize, Vec<f32>)> = rollouts
         .iter()

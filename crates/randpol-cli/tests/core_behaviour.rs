@@ -56,12 +56,12 @@ fn same_seed_gives_the_same_run_and_another_seed_does_not() {
 }
 
 fn value_mse(r: &mut randpol_core::runner::OnPolicyRunner) -> f64 {
-    let n = r.storage.num_samples();
+    let n = r.algo.storage.num_samples();
     let idx: Vec<u32> = (0..n as u32).collect();
     let mut v = vec![0.0f32; n];
-    r.model.rollout_values(&r.storage, &idx, &mut v);
+    r.algo.model.rollout_values(&r.algo.storage, &idx, &mut v);
     v.iter()
-        .zip(&r.storage.returns)
+        .zip(&r.algo.storage.returns)
         .map(|(a, b)| ((a - b) as f64).powi(2))
         .sum::<f64>()
         / n as f64
@@ -76,7 +76,7 @@ fn ridge_critic_reaches_a_lower_value_loss_than_sgd_on_the_same_batch() {
     ridge.collect().unwrap();
     sgd.learn().unwrap();
     ridge.learn().unwrap();
-    assert_eq!(sgd.storage.returns, ridge.storage.returns);
+    assert_eq!(sgd.algo.storage.returns, ridge.algo.storage.returns);
     let (e_sgd, e_ridge) = (value_mse(&mut sgd), value_mse(&mut ridge));
     eprintln!("value MSE on the batch: sgd {e_sgd:.4}, ridge {e_ridge:.4}");
     assert!(e_ridge < e_sgd, "ridge {e_ridge} vs sgd {e_sgd}");
@@ -116,11 +116,14 @@ fn resume_matches(preset: &str, overrides: &[&str]) {
         bits(&resumed),
         "{preset}: resumed parameters differ"
     );
-    assert_eq!(straight.update.adam, resumed.update.adam);
-    assert_eq!(straight.update.learning_rate, resumed.update.learning_rate);
+    assert_eq!(straight.algo.update.adam, resumed.algo.update.adam);
     assert_eq!(
-        straight.update.natural_learning_rate,
-        resumed.update.natural_learning_rate
+        straight.algo.update.learning_rate,
+        resumed.algo.update.learning_rate
+    );
+    assert_eq!(
+        straight.algo.update.natural_learning_rate,
+        resumed.algo.update.natural_learning_rate
     );
     assert_eq!(straight.episodes, resumed.episodes);
     assert_eq!(straight.obs_normalizer, resumed.obs_normalizer);
@@ -196,7 +199,7 @@ fn inference_policy_reproduces_the_runners_mean_action() {
         checkpoint::save(&path, &r, &cfg.to_toml()).unwrap();
         let spec = r.env.spec();
         let n = spec.num_envs;
-        let critic_in = r.storage.critic_obs_dim;
+        let critic_in = r.algo.storage.critic_obs_dim;
         let mut p = checkpoint::load_policy(
             &path,
             &cfg.algorithm,
@@ -215,7 +218,7 @@ fn inference_policy_reproduces_the_runners_mean_action() {
         let mut x = vec![0.0f32; obs.len()];
         r.obs_normalizer.as_mut().unwrap().normalize(&obs, &mut x);
         let mut want = vec![0.0f32; n * spec.action_dim];
-        r.model.mean_action(&x, n, &mut want);
+        r.algo.model.mean_action(&x, n, &mut want);
         assert!(want.iter().any(|&v| v != 0.0));
         assert_eq!(got, want, "{preset}");
     }

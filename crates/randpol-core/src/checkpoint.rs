@@ -2,15 +2,19 @@
 //! frozen parameters, Adam moments, normalizer statistics) and, in its
 //! header metadata, the resolved config and the rest of the run state
 //! (iteration, learning rate, RNG states, episode statistics, env state).
+//! The runner writes its part (observation normalizers, counters, episode
+//! statistics, the env) and its algorithm the rest, through
+//! [`CheckpointWriter`] and [`CheckpointReader`]; the file format is one.
 //!
 //! Files are written atomically: a temporary file in the same folder,
 //! flushed to disk, then renamed over the target. A crash leaves either the
 //! old file or the new one, never half of one.
 
+use crate::algo::OnPolicyAlgorithm;
 use crate::normalizer::EmpiricalNormalizer;
 use crate::runner::{EpisodeStats, OnPolicyRunner};
-use rand_chacha::ChaCha8Rng;
 use safetensors::tensor::{Dtype, SafeTensors, TensorView};
+use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 use std::io::Write;
@@ -32,27 +36,39 @@ fn err(path: &Path, message: impl Into<String>) -> CheckpointError {
     }
 }
 
-/// The non-tensor state, stored as JSON in the header.
-#[derive(Debug, Serialize, Deserialize)]
-struct RunState {
+/// The runner's part of the non-tensor state, stored as JSON in the header
+/// (the algorithm's entries sit in the same object; each side reads its own
+/// keys and ignores the other's).
+#[derive(Debug, Deserialize)]
+struct RunnerState {
     iteration: usize,
     total_steps: u64,
-    learning_rate: f64,
-    /// The natural actor step's size; absent in checkpoints written before it existed.
-    #[serde(default)]
-    natural_learning_rate: Option<f64>,
-    adam_t: u64,
-    action_rng: ChaCha8Rng,
-    /// The correlated exploration noise in flight (empty for white noise).
-    #[serde(default)]
-    exploration_noise: Vec<f32>,
-    shuffle_rng: ChaCha8Rng,
     episodes: EpisodeStats,
     obs_normalizer_count: Option<u64>,
     critic_normalizer_count: Option<u64>,
-    reward_normalizer: Option<crate::normalizer::RewardNormalizer>,
     env: serde_json::Value,
 }
+
+/// The order format 1 has always written the run state's keys in, the
+/// runner's and PPO's interleaved. Entries are written in this order
+/// whoever writes them, so the bytes of a file do not depend on which side
+/// owns a key; keys not listed (another algorithm's) follow in the order
+/// written. Readers do not depend on the order.
+const STATE_KEY_ORDER: [&str; 13] = [
+    "iteration",
+    "total_steps",
+    "learning_rate",
+    "natural_learning_rate",
+    "adam_t",
+    "action_rng",
+    "exploration_noise",
+    "shuffle_rng",
+    "episodes",
+    "obs_normalizer_count",
+    "critic_normalizer_count",
+    "reward_normalizer",
+    "env",
+];
 
 fn f32_bytes(x: &[f32]) -> Vec<u8> {
     x.iter().flat_map(|v| v.to_le_bytes()).collect()
@@ -60,6 +76,134 @@ fn f32_bytes(x: &[f32]) -> Vec<u8> {
 
 fn f64_bytes(x: &[f64]) -> Vec<u8> {
     x.iter().flat_map(|v| v.to_le_bytes()).collect()
+}
+
+/// A checkpoint being assembled: named tensors, and the entries of the run
+/// state (each key's value as JSON). The runner and the algorithm each add
+/// theirs; a name or key written twice is refused.
+#[derive(Default)]
+pub struct CheckpointWriter {
+    tensors: Vec<(String, Dtype, Vec<usize>, Vec<u8>)>,
+    state: Vec<(String, String)>,
+}
+
+impl CheckpointWriter {
+    fn tensor(
+        &mut self,
+        name: String,
+        dtype: Dtype,
+        shape: &[usize],
+        bytes: Vec<u8>,
+    ) -> Result<(), String> {
+        if self.tensors.iter().any(|t| t.0 == name) {
+            return Err(format!("tensor `{name}` written twice"));
+        }
+        self.tensors.push((name, dtype, shape.to_vec(), bytes));
+        Ok(())
+    }
+
+    /// An `f32` tensor of `shape` (`data.len()` must be its element count).
+    pub fn tensor_f32(
+        &mut self,
+        name: impl Into<String>,
+        shape: &[usize],
+        data: &[f32],
+    ) -> Result<(), String> {
+        self.tensor(name.into(), Dtype::F32, shape, f32_bytes(data))
+    }
+
+    /// An `f64` tensor of `shape`.
+    pub fn tensor_f64(
+        &mut self,
+        name: impl Into<String>,
+        shape: &[usize],
+        data: &[f64],
+    ) -> Result<(), String> {
+        self.tensor(name.into(), Dtype::F64, shape, f64_bytes(data))
+    }
+
+    /// The run-state entry `key`.
+    pub fn state<T: Serialize + ?Sized>(&mut self, key: &str, value: &T) -> Result<(), String> {
+        if self.state.iter().any(|(k, _)| k == key) {
+            return Err(format!("run-state key `{key}` written twice"));
+        }
+        let json = serde_json::to_string(value)
+            .map_err(|e| format!("cannot encode the run state's `{key}`: {e}"))?;
+        self.state.push((key.to_string(), json));
+        Ok(())
+    }
+
+    /// The run state as one JSON object, keys in [`STATE_KEY_ORDER`].
+    fn state_json(&self) -> String {
+        let rank = |k: &str| {
+            STATE_KEY_ORDER
+                .iter()
+                .position(|o| *o == k)
+                .unwrap_or(STATE_KEY_ORDER.len())
+        };
+        let mut entries: Vec<&(String, String)> = self.state.iter().collect();
+        entries.sort_by_key(|(k, _)| rank(k));
+        let mut s = String::from("{");
+        for (i, (k, v)) in entries.into_iter().enumerate() {
+            if i > 0 {
+                s.push(',');
+            }
+            s.push_str(&serde_json::to_string(k).expect("a string encodes"));
+            s.push(':');
+            s.push_str(v);
+        }
+        s.push('}');
+        s
+    }
+}
+
+/// A checkpoint file opened and checked to read back whole, for the runner
+/// and the algorithm to take their parts from.
+pub struct CheckpointReader<'a> {
+    path: &'a Path,
+    tensors: SafeTensors<'a>,
+    state: &'a str,
+}
+
+impl CheckpointReader<'_> {
+    pub fn path(&self) -> &Path {
+        self.path
+    }
+
+    /// An error naming this checkpoint.
+    pub fn error(&self, message: impl Into<String>) -> CheckpointError {
+        err(self.path, message)
+    }
+
+    /// Deserializes the run-state entries `T` declares (other keys ignored).
+    pub fn state<T: DeserializeOwned>(&self) -> Result<T, CheckpointError> {
+        serde_json::from_str(self.state)
+            .map_err(|e| err(self.path, format!("run state is unreadable: {e}")))
+    }
+
+    /// Every tensor of `layout`, stored as `<kind>/<name>`, into one flat buffer.
+    pub fn read_layout(
+        &self,
+        kind: &str,
+        layout: &crate::params::ParamLayout,
+    ) -> Result<Vec<f32>, CheckpointError> {
+        read_layout(self.path, &self.tensors, kind, layout)
+    }
+
+    /// The `f32` tensor `name`, which must have `shape`, into `out`.
+    pub fn read_f32(
+        &self,
+        name: &str,
+        shape: &[usize],
+        out: &mut [f32],
+    ) -> Result<(), CheckpointError> {
+        read_f32(self.path, &self.tensors, name, shape, out)
+    }
+
+    /// The `f64` vector `name`, which must have `dim` entries, into `out`.
+    pub fn read_f64(&self, name: &str, dim: usize, out: &mut [f64]) -> Result<(), CheckpointError> {
+        read_f64(self.path, &self.tensors, name, dim, out)
+    }
 }
 
 /// Writes `bytes` to `path` through a temporary file and a rename.
@@ -86,88 +230,48 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     Ok(())
 }
 
-/// Saves the whole runner state and `config_toml` (the resolved config) to `path`.
-pub fn save(
+/// Saves the whole runner state (its own and its algorithm's) and
+/// `config_toml` (the resolved config) to `path`.
+pub fn save<A: OnPolicyAlgorithm>(
     path: &Path,
-    runner: &OnPolicyRunner,
+    runner: &OnPolicyRunner<A>,
     config_toml: &str,
 ) -> Result<(), CheckpointError> {
-    let mut owned: Vec<(String, Dtype, Vec<usize>, Vec<u8>)> = Vec::new();
-    let model = runner.model();
-    let params = model.params();
-    for e in &model.layout().entries {
-        let r = e.range();
-        owned.push((
-            format!("param/{}", e.name),
-            Dtype::F32,
-            e.shape.clone(),
-            f32_bytes(&params[r.clone()]),
-        ));
-        owned.push((
-            format!("adam_m/{}", e.name),
-            Dtype::F32,
-            e.shape.clone(),
-            f32_bytes(&runner.update.adam.m[r.clone()]),
-        ));
-        owned.push((
-            format!("adam_v/{}", e.name),
-            Dtype::F32,
-            e.shape.clone(),
-            f32_bytes(&runner.update.adam.v[r]),
-        ));
-    }
-    let frozen = model.frozen();
-    for e in &model.frozen_layout().entries {
-        owned.push((
-            format!("frozen/{}", e.name),
-            Dtype::F32,
-            e.shape.clone(),
-            f32_bytes(&frozen[e.range()]),
-        ));
-    }
+    let mut out = CheckpointWriter::default();
+    let fail = |e: String| err(path, e);
+    runner.algo.save_checkpoint(&mut out).map_err(fail)?;
     for (prefix, norm) in [
         ("obs_normalizer", &runner.obs_normalizer),
         ("critic_normalizer", &runner.critic_normalizer),
     ] {
         if let Some(n) = norm {
-            owned.push((
-                format!("{prefix}.mean"),
-                Dtype::F64,
-                vec![n.dim()],
-                f64_bytes(&n.mean),
-            ));
-            owned.push((
-                format!("{prefix}.var"),
-                Dtype::F64,
-                vec![n.dim()],
-                f64_bytes(&n.var),
-            ));
+            out.tensor_f64(format!("{prefix}.mean"), &[n.dim()], &n.mean)
+                .map_err(fail)?;
+            out.tensor_f64(format!("{prefix}.var"), &[n.dim()], &n.var)
+                .map_err(fail)?;
         }
     }
-    let state = RunState {
-        iteration: runner.iteration,
-        total_steps: runner.total_steps,
-        learning_rate: runner.update.learning_rate,
-        natural_learning_rate: Some(runner.update.natural_learning_rate),
-        adam_t: runner.update.adam.t,
-        action_rng: runner.action_rng.clone(),
-        exploration_noise: runner.exploration_noise.clone(),
-        shuffle_rng: runner.update.shuffle_rng.clone(),
-        episodes: runner.episodes.clone(),
-        obs_normalizer_count: runner.obs_normalizer.as_ref().map(|n| n.count),
-        critic_normalizer_count: runner.critic_normalizer.as_ref().map(|n| n.count),
-        reward_normalizer: runner.reward_normalizer.clone(),
-        env: runner.env.save_state(),
-    };
+    out.state("iteration", &runner.iteration).map_err(fail)?;
+    out.state("total_steps", &runner.total_steps)
+        .map_err(fail)?;
+    out.state("episodes", &runner.episodes).map_err(fail)?;
+    out.state(
+        "obs_normalizer_count",
+        &runner.obs_normalizer.as_ref().map(|n| n.count),
+    )
+    .map_err(fail)?;
+    out.state(
+        "critic_normalizer_count",
+        &runner.critic_normalizer.as_ref().map(|n| n.count),
+    )
+    .map_err(fail)?;
+    out.state("env", &runner.env.save_state()).map_err(fail)?;
     let mut meta = HashMap::new();
     meta.insert("randpol.format".to_string(), FORMAT_VERSION.to_string());
     meta.insert("config".to_string(), config_toml.to_string());
-    meta.insert(
-        "state".to_string(),
-        serde_json::to_string(&state)
-            .map_err(|e| err(path, format!("cannot encode the run state: {e}")))?,
-    );
-    let views: Vec<(String, TensorView)> = owned
+    meta.insert("state".to_string(), out.state_json());
+    let views: Vec<(String, TensorView)> = out
+        .tensors
         .iter()
         .map(|(n, d, s, b)| {
             (
@@ -215,24 +319,33 @@ pub fn read_config(path: &Path) -> Result<String, CheckpointError> {
 }
 
 /// Checks the file completely without applying it (header, every tensor's
-/// bounds, the state JSON).
+/// bounds, the state JSON and the runner's entries in it; the algorithm's
+/// entries are checked when [`load`] reads them).
 pub fn verify(path: &Path) -> Result<(), CheckpointError> {
     let bytes = std::fs::read(path).map_err(|e| err(path, format!("cannot read: {e}")))?;
-    open(path, &bytes).map(|_| ())
+    let (m, _) = parse(path, &bytes)?;
+    open(path, &bytes, &m).map(|_| ())
 }
 
-/// The tensors and the run state of a checkpoint file's bytes, each checked
-/// to read back whole.
-fn open<'a>(path: &Path, bytes: &'a [u8]) -> Result<(SafeTensors<'a>, RunState), CheckpointError> {
-    let (m, _) = parse(path, bytes)?;
-    let st = SafeTensors::deserialize(bytes)
+/// The tensors, the run state's text and the runner's entries of a
+/// checkpoint file's bytes, each checked to read back whole.
+fn open<'a>(
+    path: &'a Path,
+    bytes: &'a [u8],
+    meta: &'a HashMap<String, String>,
+) -> Result<(CheckpointReader<'a>, RunnerState), CheckpointError> {
+    let tensors = SafeTensors::deserialize(bytes)
         .map_err(|e| err(path, format!("tensor data is truncated or corrupt ({e:?})")))?;
-    let state: RunState = serde_json::from_str(
-        m.get("state")
-            .ok_or_else(|| err(path, "has no state entry"))?,
-    )
-    .map_err(|e| err(path, format!("run state is unreadable: {e}")))?;
-    Ok((st, state))
+    let state = meta
+        .get("state")
+        .ok_or_else(|| err(path, "has no state entry"))?;
+    let reader = CheckpointReader {
+        path,
+        tensors,
+        state,
+    };
+    let runner_state = reader.state()?;
+    Ok((reader, runner_state))
 }
 
 /// Every tensor of `layout`, stored as `<kind>/<name>`, into one flat buffer.
@@ -328,17 +441,19 @@ fn read_f64(
     Ok(())
 }
 
-/// Restores a runner built from the same config. Everything is checked
-/// before anything is applied, so a refused file leaves the runner as it was.
-pub fn load(path: &Path, runner: &mut OnPolicyRunner) -> Result<(), CheckpointError> {
+/// Restores a runner built from the same config. Everything is read and
+/// checked (the algorithm's part first, then the runner's, then the env
+/// restores itself all-or-nothing) before anything is applied, so a refused
+/// file leaves the runner as it was.
+pub fn load<A: OnPolicyAlgorithm>(
+    path: &Path,
+    runner: &mut OnPolicyRunner<A>,
+) -> Result<(), CheckpointError> {
     let bytes = std::fs::read(path).map_err(|e| err(path, format!("cannot read: {e}")))?;
-    let (st, state) = open(path, &bytes)?;
-
-    let layout = runner.model.layout().clone();
-    let params = read_layout(path, &st, "param", &layout)?;
-    let adam_m = read_layout(path, &st, "adam_m", &layout)?;
-    let adam_v = read_layout(path, &st, "adam_v", &layout)?;
-    let frozen = read_layout(path, &st, "frozen", runner.model.frozen_layout())?;
+    let (m, _) = parse(path, &bytes)?;
+    let (ckpt, state) = open(path, &bytes, &m)?;
+    let restored = runner.algo.read_checkpoint(&ckpt)?;
+    let st = &ckpt.tensors;
     let mut norms = Vec::new();
     for (prefix, norm, count) in [
         (
@@ -354,7 +469,7 @@ pub fn load(path: &Path, runner: &mut OnPolicyRunner) -> Result<(), CheckpointEr
     ] {
         norms.push(
             norm.as_ref()
-                .map(|n| read_normalizer(path, &st, prefix, n, count))
+                .map(|n| read_normalizer(path, st, prefix, n, count))
                 .transpose()?,
         );
     }
@@ -368,35 +483,16 @@ pub fn load(path: &Path, runner: &mut OnPolicyRunner) -> Result<(), CheckpointEr
             ),
         ));
     }
-    if state.reward_normalizer.is_some() != runner.reward_normalizer.is_some() {
-        return Err(err(
-            path,
-            "reward normalization setting differs from this config",
-        ));
-    }
     // Validate the env state on a scratch copy? Envs restore all-or-nothing themselves.
     runner
         .env
         .load_state(&state.env)
         .map_err(|e| err(path, format!("env state refused: {e}")))?;
 
-    let (p, _) = runner.model.params_and_grads();
-    p.copy_from_slice(&params);
-    runner.model.frozen_mut().copy_from_slice(&frozen);
-    runner.update.adam.m = adam_m;
-    runner.update.adam.v = adam_v;
-    runner.update.adam.t = state.adam_t;
-    runner.update.learning_rate = state.learning_rate;
-    if let Some(lr) = state.natural_learning_rate {
-        runner.update.natural_learning_rate = lr;
-    }
-    runner.update.shuffle_rng = state.shuffle_rng;
-    runner.action_rng = state.action_rng;
-    runner.exploration_noise = state.exploration_noise;
+    runner.algo.apply_checkpoint(restored);
     runner.episodes = state.episodes;
     runner.iteration = state.iteration;
     runner.total_steps = state.total_steps;
-    runner.reward_normalizer = state.reward_normalizer;
     runner.critic_normalizer = norms.pop().unwrap();
     runner.obs_normalizer = norms.pop().unwrap();
     runner.restore_observations();
@@ -461,7 +557,9 @@ impl InferencePolicy {
 
 /// Reads the policy of a checkpoint written by a runner of `algo`/`model`
 /// with these observation and action sizes, for `batch` rows at a time.
-/// Shapes are checked tensor by tensor, as [`load`] does.
+/// Shapes are checked tensor by tensor, as [`load`] does. The model is
+/// read from the `param/` and `frozen/` tensors [`Ppo`](crate::algo::Ppo)
+/// writes.
 pub fn load_policy(
     path: &Path,
     algo: &crate::config::AlgorithmConfig,
@@ -472,7 +570,9 @@ pub fn load_policy(
     batch: usize,
 ) -> Result<InferencePolicy, CheckpointError> {
     let bytes = std::fs::read(path).map_err(|e| err(path, format!("cannot read: {e}")))?;
-    let (st, state) = open(path, &bytes)?;
+    let (m, _) = parse(path, &bytes)?;
+    let (ckpt, state) = open(path, &bytes, &m)?;
+    let st = &ckpt.tensors;
     let shape = crate::algo::model::ModelShape {
         obs_dim,
         critic_in_dim,
@@ -482,14 +582,14 @@ pub fn load_policy(
         minibatch: 1,
     };
     let mut model = crate::algo::build_model(algo.kind, model_cfg, shape, 0);
-    let params = read_layout(path, &st, "param", model.layout())?;
-    let frozen = read_layout(path, &st, "frozen", model.frozen_layout())?;
+    let params = read_layout(path, st, "param", model.layout())?;
+    let frozen = read_layout(path, st, "frozen", model.frozen_layout())?;
     let obs_normalizer = algo
         .obs_normalization
         .then(|| {
             read_normalizer(
                 path,
-                &st,
+                st,
                 "obs_normalizer",
                 &EmpiricalNormalizer::with_style(obs_dim, algo.obs_normalizer, algo.obs_norm_clip),
                 state.obs_normalizer_count,

@@ -12,8 +12,10 @@
 //! - [`optim`]: Adam and gradient-norm clipping.
 //! - [`normalizer`]: observation and reward normalization.
 //! - [`storage`]: rollout storage and GAE.
-//! - [`algo`]: the PPO loss, the two actor-critic models, the update.
-//! - [`runner`]: collection, learning, episode statistics, resumable state.
+//! - [`algo`]: the algorithm seam ([`algo::OnPolicyAlgorithm`]) and PPO
+//!   behind it: the PPO loss, the two actor-critic models, the update.
+//! - [`runner`]: the env loop around an algorithm: collection, episode
+//!   statistics, observation normalization, resumable state.
 //! - [`log_keys`]: the names of the logged scalars, shared by writer and readers.
 //! - [`checkpoint`]: atomic safetensors checkpoints.
 //! - [`config`]: serde configs that reject unknown keys.

@@ -1,21 +1,16 @@
 //! The on-policy runner: collect a rollout, learn from it, keep episode
-//! statistics, as rsl_rl's `OnPolicyRunner` does.
+//! statistics, as rsl_rl's `OnPolicyRunner` does. What acting and learning
+//! mean is the algorithm's ([`OnPolicyAlgorithm`]; PPO by default).
 //!
 //! Timing follows rsl_rl: collection time covers acting and env steps;
 //! learning time runs from the end of collection through the last optimizer
 //! step, so the bootstrap value pass and GAE count as learning.
 
-use crate::algo::model::ModelShape;
-use crate::algo::{ActorCritic, PpoUpdate, UpdateStats, build_model};
+use crate::algo::{ActorCritic, OnPolicyAlgorithm, Ppo, UpdateStats};
 use crate::config::{AlgorithmConfig, CriticObs, ModelConfig};
 use crate::env::{EpisodeExtras, VecEnv};
-use crate::nn::DiagGaussian;
-use crate::normalizer::{EmpiricalNormalizer, RewardNormalizer};
-use crate::rng::{Stream, env_seed, stream};
-use crate::storage::{RolloutStorage, bootstrap_time_out};
-use rand::Rng;
-use rand_chacha::ChaCha8Rng;
-use rand_distr::StandardNormal;
+use crate::normalizer::EmpiricalNormalizer;
+use crate::rng::env_seed;
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
 use std::time::Instant;
@@ -158,85 +153,65 @@ impl IterationLog {
     }
 }
 
-pub struct OnPolicyRunner {
+/// The env loop around an [`OnPolicyAlgorithm`] (by default [`Ppo`]): the
+/// runner steps the env, normalizes observations, checks the env's outputs,
+/// keeps episode statistics, extras, counters and timing; the algorithm
+/// acts, stores and learns.
+pub struct OnPolicyRunner<A = Ppo> {
     pub algo_cfg: AlgorithmConfig,
     pub model_cfg: ModelConfig,
     pub runner_cfg: RunnerConfig,
     pub env: Box<dyn VecEnv>,
-    pub model: Box<dyn ActorCritic>,
-    pub update: PpoUpdate,
-    pub storage: RolloutStorage,
+    pub algo: A,
     pub obs_normalizer: Option<EmpiricalNormalizer>,
     pub critic_normalizer: Option<EmpiricalNormalizer>,
-    pub reward_normalizer: Option<RewardNormalizer>,
-    pub action_rng: ChaCha8Rng,
-    /// Standardized exploration noise per env and action dimension, kept
-    /// across steps when `exploration_correlation > 0` (empty otherwise).
-    pub exploration_noise: Vec<f32>,
     pub episodes: EpisodeStats,
     pub iteration: usize,
     pub total_steps: u64,
     critic_reads_policy_obs: bool,
     obs_n: Vec<f32>,
     critic_n: Vec<f32>,
-    mu: Vec<f32>,
-    values: Vec<f32>,
-    actions: Vec<f32>,
-    std: Vec<f32>,
-    rewards: Vec<f32>,
-    done: Vec<bool>,
     extras: EpisodeExtras,
 }
 
-impl OnPolicyRunner {
-    /// Builds the model for `env`'s shapes and resets the env from the run seed.
+impl OnPolicyRunner<Ppo> {
+    /// Builds PPO (with the configured model, for `env`'s shapes) and resets
+    /// the env from the run seed.
     pub fn new(
         algo_cfg: AlgorithmConfig,
         model_cfg: ModelConfig,
         runner_cfg: RunnerConfig,
-        mut env: Box<dyn VecEnv>,
+        env: Box<dyn VecEnv>,
     ) -> Result<Self, String> {
         algo_cfg.validate("algorithm").map_err(|e| e.to_string())?;
         model_cfg
             .validate("model", algo_cfg.kind, algo_cfg.critic_fit)
             .map_err(|e| e.to_string())?;
+        let ppo = Ppo::new(&algo_cfg, &model_cfg, &env.spec(), runner_cfg.seed)?;
+        Self::with_algorithm(algo_cfg, model_cfg, runner_cfg, env, ppo)
+    }
+}
+
+impl<A: OnPolicyAlgorithm> OnPolicyRunner<A> {
+    /// A runner around `algo` (built for `env`'s shapes); resets the env
+    /// from the run seed.
+    pub fn with_algorithm(
+        algo_cfg: AlgorithmConfig,
+        model_cfg: ModelConfig,
+        runner_cfg: RunnerConfig,
+        mut env: Box<dyn VecEnv>,
+        algo: A,
+    ) -> Result<Self, String> {
+        algo_cfg.validate("algorithm").map_err(|e| e.to_string())?;
         let spec = env.spec();
         let n = spec.num_envs;
-        let t = algo_cfg.num_steps_per_env;
         let critic_reads_policy_obs = model_cfg.critic_obs == CriticObs::Policy;
         let critic_in_dim = if critic_reads_policy_obs {
             spec.obs_dim
         } else {
             spec.critic_obs_dim
         };
-        let samples = n * t;
-        let minibatch = samples / algo_cfg.num_mini_batches;
-        if minibatch == 0 {
-            return Err(format!(
-                "algorithm.num_mini_batches = {} exceeds the {samples} samples of a rollout",
-                algo_cfg.num_mini_batches
-            ));
-        }
-        let shape = ModelShape {
-            obs_dim: spec.obs_dim,
-            critic_in_dim,
-            action_dim: spec.action_dim,
-            rollout_samples: samples,
-            act_batch: n,
-            minibatch,
-        };
-        let seed = runner_cfg.seed;
-        let model = build_model(algo_cfg.kind, &model_cfg, shape, seed);
-        let storage = RolloutStorage::new(
-            n,
-            t,
-            spec.obs_dim,
-            critic_in_dim,
-            spec.action_dim,
-            model.needs_stored_observations(),
-        );
-        let update = PpoUpdate::new(&algo_cfg, model.layout().total, seed).with_model(&model_cfg);
-        env.reset(env_seed(seed), runner_cfg.random_episode_length);
+        env.reset(env_seed(runner_cfg.seed), runner_cfg.random_episode_length);
         let mut runner = Self {
             obs_normalizer: algo_cfg.obs_normalization.then(|| {
                 EmpiricalNormalizer::with_style(
@@ -254,34 +229,18 @@ impl OnPolicyRunner {
                     )
                 },
             ),
-            reward_normalizer: algo_cfg.reward_normalization.then(|| {
-                let mut rn = RewardNormalizer::new(n, algo_cfg.gamma);
-                rn.reset_on_done = algo_cfg.reward_norm_reset_on_done;
-                rn.clip = algo_cfg.reward_norm_clip.map(|c| c as f32);
-                rn
-            }),
-            action_rng: stream(seed, Stream::ActionNoise),
-            exploration_noise: Vec::new(),
             episodes: EpisodeStats::new(n),
             iteration: 0,
             total_steps: 0,
             critic_reads_policy_obs,
             obs_n: vec![0.0; n * spec.obs_dim],
             critic_n: vec![0.0; n * critic_in_dim],
-            mu: vec![0.0; n * spec.action_dim],
-            values: vec![0.0; n],
-            actions: vec![0.0; n * spec.action_dim],
-            std: vec![0.0; spec.action_dim],
-            rewards: vec![0.0; n],
-            done: vec![false; n],
             extras: EpisodeExtras::default(),
             algo_cfg,
             model_cfg,
             runner_cfg,
             env,
-            model,
-            update,
-            storage,
+            algo,
         };
         runner.refresh_observations(true);
         Ok(runner)
@@ -329,66 +288,17 @@ impl OnPolicyRunner {
     }
 
     pub fn steps_per_iteration(&self) -> usize {
-        self.storage.num_samples()
+        self.env.spec().num_envs * self.algo_cfg.num_steps_per_env
     }
 
-    /// Fills the rollout storage with `num_steps_per_env` steps of every env.
+    /// Steps every env `num_steps_per_env` times, the algorithm acting.
     pub fn collect(&mut self) -> Result<(), String> {
         let spec = self.env.spec();
-        let (n, a) = (spec.num_envs, spec.action_dim);
-        let (od, cd) = (self.storage.obs_dim, self.storage.critic_obs_dim);
-        let gamma = self.algo_cfg.gamma as f32;
-        let rho = self.algo_cfg.exploration_correlation as f32;
-        self.model.effective_std(&mut self.std);
-        if rho > 0.0 && self.exploration_noise.is_empty() {
-            self.exploration_noise = (0..n * a)
-                .map(|_| self.action_rng.sample(StandardNormal))
-                .collect();
-        }
-        for t in 0..self.storage.num_steps {
-            self.model.act(
-                &self.obs_n,
-                &self.critic_n,
-                n,
-                &mut self.mu,
-                &mut self.values,
-                Some(t),
-            );
-            let base = t * n;
-            if rho > 0.0 {
-                for e in 0..n {
-                    self.storage.log_probs[base + e] = DiagGaussian::sample_correlated(
-                        &mut self.action_rng,
-                        &self.mu[e * a..(e + 1) * a],
-                        &self.std,
-                        rho,
-                        &mut self.exploration_noise[e * a..(e + 1) * a],
-                        &mut self.actions[e * a..(e + 1) * a],
-                    );
-                }
-            } else {
-                for e in 0..n {
-                    self.storage.log_probs[base + e] = DiagGaussian::sample(
-                        &mut self.action_rng,
-                        &self.mu[e * a..(e + 1) * a],
-                        &self.std,
-                        &mut self.actions[e * a..(e + 1) * a],
-                    );
-                }
-            }
-            let st = &mut self.storage;
-            if !st.obs.is_empty() {
-                st.obs[base * od..(base + n) * od].copy_from_slice(&self.obs_n);
-                st.critic_obs[base * cd..(base + n) * cd].copy_from_slice(&self.critic_n);
-            }
-            st.actions[base * a..(base + n) * a].copy_from_slice(&self.actions);
-            st.mu[base * a..(base + n) * a].copy_from_slice(&self.mu);
-            for e in 0..n {
-                st.sigma[(base + e) * a..(base + e + 1) * a].copy_from_slice(&self.std);
-            }
-            st.values[base..base + n].copy_from_slice(&self.values);
-
-            self.env.step(&self.actions);
+        let (n, od) = (spec.num_envs, spec.obs_dim);
+        let num_steps = self.algo_cfg.num_steps_per_env;
+        for t in 0..num_steps {
+            let actions = self.algo.act(&self.obs_n, &self.critic_n, t);
+            self.env.step(actions);
             let buf = self.env.buffers();
             if let Some(e) = buf.rewards.iter().position(|r| !r.is_finite()) {
                 return Err(format!(
@@ -406,48 +316,24 @@ impl OnPolicyRunner {
             }
             self.episodes
                 .record(&buf.rewards, &buf.terminated, &buf.truncated);
-            self.rewards.copy_from_slice(&buf.rewards);
-            for e in 0..n {
-                let done = buf.terminated[e] != 0 || buf.truncated[e] != 0;
-                self.done[e] = done;
-                self.storage.dones[base + e] = done as u8;
-                // A new episode starts from fresh (stationary) noise.
-                if done && rho > 0.0 {
-                    for x in &mut self.exploration_noise[e * a..(e + 1) * a] {
-                        *x = self.action_rng.sample(StandardNormal);
-                    }
-                }
-            }
-            let truncated: &[u8] = &buf.truncated;
-            if let Some(rn) = &mut self.reward_normalizer {
-                rn.normalize_step(&mut self.rewards, &self.done);
-            }
-            for e in 0..n {
-                self.storage.rewards[base + e] =
-                    bootstrap_time_out(self.rewards[e], self.values[e], truncated[e] != 0, gamma);
-            }
+            self.algo
+                .process_env_step(&buf.rewards, &buf.terminated, &buf.truncated, t);
             self.refresh_observations(true);
             self.env.drain_extras(&mut self.extras);
         }
-        self.total_steps += (self.storage.num_steps * n) as u64;
+        self.total_steps += (num_steps * n) as u64;
         Ok(())
     }
 
     /// The bootstrap value pass and GAE over the collected rollout.
     pub fn compute_returns(&mut self) {
-        let n = self.env.spec().num_envs;
-        self.model.values(&self.critic_n, n, &mut self.values);
-        self.storage.compute_returns(
-            &self.values,
-            self.algo_cfg.gamma as f32,
-            self.algo_cfg.lam as f32,
-        );
+        self.algo.compute_returns(&self.critic_n);
     }
 
-    /// The bootstrap value pass, GAE and the PPO update.
+    /// The bootstrap value pass, GAE and the update.
     pub fn learn(&mut self) -> Result<UpdateStats, String> {
         self.compute_returns();
-        self.update.update(self.model.as_mut(), &mut self.storage)
+        self.algo.update()
     }
 
     /// One full iteration: collection, then learning, both timed.
@@ -460,7 +346,7 @@ impl OnPolicyRunner {
         let learn_start = Instant::now();
         self.compute_returns();
         let returns_time = learn_start.elapsed().as_secs_f64();
-        let update = self.update.update(self.model.as_mut(), &mut self.storage)?;
+        let update = self.algo.update()?;
         let learning_time = learn_start.elapsed().as_secs_f64();
         self.iteration += 1;
         Ok(IterationLog {
@@ -478,6 +364,10 @@ impl OnPolicyRunner {
     }
 
     pub fn model(&self) -> &dyn ActorCritic {
-        self.model.as_ref()
+        self.algo.model()
+    }
+
+    pub fn model_mut(&mut self) -> &mut dyn ActorCritic {
+        self.algo.model_mut()
     }
 }
