@@ -15,6 +15,7 @@
 use anyhow::{Context, Result, anyhow, bail};
 use randpol_core::checkpoint::write_atomic;
 use randpol_core::log_keys::*;
+use randpol_go2::log_keys as go2_keys;
 use std::collections::HashMap;
 use std::fmt::Write as _;
 use std::fs::File;
@@ -473,13 +474,10 @@ impl Metrics {
     /// most `max_falls` of the episodes ending in anything but a time-out.
     pub fn first_walking(&self, c: &WalkingCriterion) -> Option<WalkingPoint> {
         let col = |n: &str| self.column(n);
-        let (vx, wz) = (
-            col("Curriculum/lin_vel_x_max")?,
-            col("Curriculum/ang_vel_z_max")?,
-        );
+        let (vx, wz) = (col(go2_keys::LIN_VEL_X_MAX)?, col(go2_keys::ANG_VEL_Z_MAX)?);
         let (lin, out, eps) = (
-            col("Episode_Reward/track_lin_vel_xy")?,
-            col("Episode_Termination/time_out")?,
+            col(go2_keys::TRACK_LIN_VEL_XY)?,
+            col(go2_keys::TIME_OUT)?,
             col(EPISODES)?,
         );
         for i in 0..self.rows.len() {

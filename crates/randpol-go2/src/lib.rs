@@ -12,11 +12,12 @@
 
 // The task (docs/task.md): `config` (its every number), `rewards` (the 16
 // terms as pure functions), `env` (the batched env on MuJoCo), `bench` (its
-// throughput against the physics floor).
+// throughput against the physics floor), `log_keys` (what it logs).
 pub mod bench;
 pub mod config;
 pub mod deploy;
 pub mod env;
+pub mod log_keys;
 pub mod model;
 pub mod rewards;
 

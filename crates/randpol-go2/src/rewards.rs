@@ -6,7 +6,7 @@
 //! weight and the policy step (0.02 s), as Isaac Lab's reward manager does.
 //! All joint arrays are in policy order.
 //!
-//! A term is declared once, in the [`reward_terms!`] list at the end of
+//! A term is declared once, in the `reward_terms!` list at the end of
 //! this file: its name (the config key `task.rewards.<name>` and the log key
 //! `Episode_Reward/<name>`), its default weight and how it is computed.
 //! The weights struct, the names, the index enum and [`compute`] are all

@@ -21,6 +21,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use randpol_core::config::{AlgorithmKind, CriticFit, RandpolCritic};
 use randpol_core::log_keys::*;
+use randpol_go2::log_keys as go2_keys;
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
 use std::path::{Component, Path, PathBuf};
@@ -66,24 +67,24 @@ pub const FONT_ENV: &str = "RANDPOL_FONT";
 
 pub(crate) const EPISODES: &str = TRAIN_EPISODES;
 const MEAN_REWARD: &str = TRAIN_MEAN_REWARD;
-const LIN_VEL_MAX: &str = "Curriculum/lin_vel_x_max";
-const ANG_VEL_MAX: &str = "Curriculum/ang_vel_z_max";
+const LIN_VEL_MAX: &str = go2_keys::LIN_VEL_X_MAX;
+const ANG_VEL_MAX: &str = go2_keys::ANG_VEL_Z_MAX;
 
 /// Table I's columns: heading, metrics.csv column, CSV / eval.json name.
 pub const TABLE1_METRICS: [(&str, &str, &str); 5] = [
     ("mean reward", MEAN_REWARD, "mean_reward"),
     (
         "track_lin_vel_xy",
-        "Episode_Reward/track_lin_vel_xy",
+        go2_keys::TRACK_LIN_VEL_XY,
         "track_lin_vel_xy",
     ),
     (
         "track_ang_vel_z",
-        "Episode_Reward/track_ang_vel_z",
+        go2_keys::TRACK_ANG_VEL_Z,
         "track_ang_vel_z",
     ),
-    ("error_vel_xy", "Metrics/error_vel_xy", "error_vel_xy"),
-    ("error_vel_yaw", "Metrics/error_vel_yaw", "error_vel_yaw"),
+    ("error_vel_xy", go2_keys::ERROR_VEL_XY, "error_vel_xy"),
+    ("error_vel_yaw", go2_keys::ERROR_VEL_YAW, "error_vel_yaw"),
 ];
 
 // ---------------------------------------------------------------------------

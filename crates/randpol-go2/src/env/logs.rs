@@ -111,22 +111,34 @@ impl Logs {
         if self.episodes > 0 {
             for (t, name) in REWARD_TERMS.iter().enumerate() {
                 out.add_weighted(
-                    &format!("Episode_Reward/{name}"),
+                    &format!("{}{name}", randpol_core::log_keys::EPISODE_REWARD),
                     self.reward_sums[t],
                     self.episodes,
                 );
             }
             for (&count, cause) in self.terminations.iter().zip(Termination::ALL) {
                 out.add_weighted(
-                    &format!("Episode_Termination/{}", cause.name()),
+                    &format!(
+                        "{}{}",
+                        randpol_core::log_keys::EPISODE_TERMINATION,
+                        cause.name()
+                    ),
                     count as f64,
                     self.episodes,
                 );
             }
         }
         if self.error_periods > 0 {
-            out.add_weighted("Metrics/error_vel_xy", self.error_xy, self.error_periods);
-            out.add_weighted("Metrics/error_vel_yaw", self.error_yaw, self.error_periods);
+            out.add_weighted(
+                crate::log_keys::ERROR_VEL_XY,
+                self.error_xy,
+                self.error_periods,
+            );
+            out.add_weighted(
+                crate::log_keys::ERROR_VEL_YAW,
+                self.error_yaw,
+                self.error_periods,
+            );
         }
     }
 }

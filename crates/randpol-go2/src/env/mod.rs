@@ -531,10 +531,10 @@ impl VecEnv for Go2VecEnv {
     fn drain_extras(&mut self, out: &mut EpisodeExtras) {
         self.logs.write(out);
         let r = self.ranges;
-        out.set("Curriculum/lin_vel_x_max", r.lin_vel_x[1]);
-        out.set("Curriculum/ang_vel_z_max", r.ang_vel_z[1]);
+        out.set(crate::log_keys::LIN_VEL_X_MAX, r.lin_vel_x[1]);
+        out.set(crate::log_keys::ANG_VEL_Z_MAX, r.ang_vel_z[1]);
         if let Some(tc) = &self.terrain_curriculum {
-            out.set("Curriculum/terrain_levels", tc.mean_level());
+            out.set(crate::log_keys::TERRAIN_LEVELS, tc.mean_level());
         }
         self.logs = Logs::default();
     }
