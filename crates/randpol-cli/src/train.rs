@@ -6,7 +6,9 @@
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
+use randpol_core::algo::OnPolicyAlgorithm;
 use randpol_core::checkpoint;
+use randpol_core::config::AlgorithmKind;
 use randpol_core::log_keys::*;
 use randpol_core::runner::{IterationLog, OnPolicyRunner};
 use std::path::{Path, PathBuf};
@@ -209,16 +211,37 @@ pub fn run(args: TrainArgs) -> Result<Outcome> {
     }
 
     let env = cfg.task.build()?;
-    let mut runner = OnPolicyRunner::new(
-        cfg.algorithm.clone(),
-        cfg.model.clone(),
-        cfg.runner.clone(),
-        env,
-    )
-    .map_err(anyhow::Error::msg)?;
+    // The algorithm seam: one arm per implementation of
+    // `OnPolicyAlgorithm`. PPO's serves both kinds; RANDPOL is a model
+    // choice inside it. A new algorithm adds its arm here, built with
+    // `OnPolicyRunner::with_algorithm`.
+    match cfg.algorithm.kind {
+        AlgorithmKind::Ppo | AlgorithmKind::Randpol => {
+            let runner = OnPolicyRunner::new(
+                cfg.algorithm.clone(),
+                cfg.model.clone(),
+                cfg.runner.clone(),
+                env,
+            )
+            .map_err(anyhow::Error::msg)?;
+            train_runner(runner, &cfg, &run_dir, resuming, &config_text, &args)
+        }
+    }
+}
+
+/// Resumes (when asked), trains, logs, checkpoints and prints the summary:
+/// everything after the runner is built, for any algorithm.
+fn train_runner<A: OnPolicyAlgorithm>(
+    mut runner: OnPolicyRunner<A>,
+    cfg: &TrainConfig,
+    run_dir: &Path,
+    resuming: bool,
+    config_text: &str,
+    args: &TrainArgs,
+) -> Result<Outcome> {
     if resuming {
         let mut loaded = false;
-        for (it, path) in list_checkpoints(&run_dir) {
+        for (it, path) in list_checkpoints(run_dir) {
             match checkpoint::load(&path, &mut runner) {
                 Ok(()) => {
                     println!(
@@ -254,7 +277,7 @@ pub fn run(args: TrainArgs) -> Result<Outcome> {
         }
     }
     let mut metrics = MetricsCsv::open(run_dir.join("metrics.csv"), runner.iteration)?;
-    let mut events = EventWriter::create(&run_dir).with_context(|| {
+    let mut events = EventWriter::create(run_dir).with_context(|| {
         format!(
             "cannot create a TensorBoard event file in {}",
             run_dir.display()
@@ -299,7 +322,7 @@ pub fn run(args: TrainArgs) -> Result<Outcome> {
             .write_scalars(log.iteration as i64, tensorboard::unix_time(), &r[1..])
             .with_context(|| format!("cannot write {}", events.path().display()))?;
         if log.iteration % cfg.runner.save_interval == 0 || log.iteration == max_it {
-            save(&run_dir, &runner, &config_text, &mut metrics, &mut events)?;
+            save(run_dir, &runner, config_text, &mut metrics, &mut events)?;
             last_saved = log.iteration;
         }
         done_here += 1;
@@ -330,7 +353,7 @@ pub fn run(args: TrainArgs) -> Result<Outcome> {
     // run is complete and saved.
     let interrupted = interrupt::requested() && runner.iteration < max_it;
     if interrupted && last_saved != runner.iteration {
-        save(&run_dir, &runner, &config_text, &mut metrics, &mut events)?;
+        save(run_dir, &runner, config_text, &mut metrics, &mut events)?;
         last_saved = runner.iteration;
     }
     metrics.sync()?;
@@ -370,7 +393,7 @@ pub fn run(args: TrainArgs) -> Result<Outcome> {
     } else {
         console.print(&format!(
             "stopped at iteration {last_saved}/{max_it}; saved {}\ncontinue with: randpol train --resume {}",
-            checkpoint_path(&run_dir, last_saved).display(),
+            checkpoint_path(run_dir, last_saved).display(),
             run_dir.display()
         ));
     }
@@ -378,9 +401,9 @@ pub fn run(args: TrainArgs) -> Result<Outcome> {
 }
 
 /// A checkpoint, with the rows logged so far forced to disk alongside it.
-fn save(
+fn save<A: OnPolicyAlgorithm>(
     run_dir: &Path,
-    runner: &OnPolicyRunner,
+    runner: &OnPolicyRunner<A>,
     config_text: &str,
     metrics: &mut MetricsCsv,
     events: &mut EventWriter,

@@ -35,7 +35,7 @@ fn current(name: &str) -> &str {
 #[test]
 fn every_old_preset_resolves_to_its_frozen_config_field_for_field() {
     let fixtures = fixtures();
-    // One fixture per old name, and every preset reached by one.
+    // One fixture per old name (a preset added later needs none).
     let old_names: BTreeSet<&str> = fixtures.iter().map(|(n, _)| n.as_str()).collect();
     let want: BTreeSet<&str> = RENAMED
         .iter()
@@ -50,7 +50,10 @@ fn every_old_preset_resolves_to_its_frozen_config_field_for_field() {
     assert_eq!(old_names, want);
     let reached: BTreeSet<&str> = old_names.iter().map(|n| current(n)).collect();
     let presets: BTreeSet<&str> = PRESETS.iter().map(|(n, _)| *n).collect();
-    assert_eq!(reached, presets);
+    assert!(
+        reached.is_subset(&presets),
+        "{reached:?} not all in {presets:?}"
+    );
     for (old, text) in &fixtures {
         let frozen = TrainConfig::from_toml(text, old, &[]).unwrap();
         let new = current(old);
