@@ -277,7 +277,7 @@ fn main() -> Result<()> {
         let map = (scale == 1.0).then(|| FeatureMap::Dense(std::sync::Arc::new((net, w))));
         fits.push((name, phi, f, map));
     }
-    // The authors' construction (go2-randpol-paper): 500 ELU units drawn at
+    // The authors' construction (go2-rough-randpol-paper): 500 ELU units drawn at
     // U(+/- sqrt(3)/sqrt(fan_in)) with zero biases, then a linear map to 400.
     {
         let (net, w) = feature_map_with(cd, &[500, 400], 3f32.sqrt(), 1, false, true);

@@ -222,8 +222,8 @@ fn main() -> Result<()> {
 }
 
 fn cfg_model(scale: f64) -> randpol_core::config::ModelConfig {
-    let mut m = TrainConfig::load(Some("go2-randpol-flat"), None, &[])
-        .expect("the go2-randpol-flat preset loads")
+    let mut m = TrainConfig::load(Some("go2-flat-randpol-lambda1"), None, &[])
+        .expect("the go2-flat-randpol-lambda1 preset loads")
         .model;
     m.feature_init_scale = scale;
     m

@@ -156,8 +156,8 @@ pub fn run(cmd: BenchCommand) -> Result<()> {
                     .map_err(|e| anyhow::anyhow!("cannot start {t} worker threads: {e}"))?;
             }
             let threads = rayon::current_num_threads();
-            let ppo = one("go2-ppo-paper", envs, iterations)?;
-            let randpol = one("go2-randpol-paper", envs, iterations)?;
+            let ppo = one("go2-rough-ppo-paper", envs, iterations)?;
+            let randpol = one("go2-rough-randpol-paper", envs, iterations)?;
             let ratio = randpol.us_per_sample / ppo.us_per_sample;
             if json {
                 let v = serde_json::json!({

@@ -18,11 +18,11 @@ fn list_dir(dir: &std::path::Path) -> Vec<String> {
 
 #[test]
 fn params_prints_the_paper_counts() {
-    let (ok, out, err) = randpol(&["params", "--preset", "go2-randpol-paper"]);
+    let (ok, out, err) = randpol(&["params", "--preset", "go2-rough-randpol-paper"]);
     assert!(ok, "{err}");
     assert!(out.contains("trainable parameters: 5,225"), "{out}");
     assert!(out.contains("total parameters:     459,525"), "{out}");
-    let (ok, out, err) = randpol(&["params", "--preset", "go2-ppo-paper"]);
+    let (ok, out, err) = randpol(&["params", "--preset", "go2-rough-ppo-paper"]);
     assert!(ok, "{err}");
     assert!(out.contains("trainable parameters: 377,241"), "{out}");
     assert!(out.contains("total parameters:     377,241"), "{out}");
@@ -378,7 +378,7 @@ fn the_flat_go2_task_trains_end_to_end_on_mujoco() {
     let (ok, stdout, err) = randpol(&[
         "train",
         "--preset",
-        "go2-randpol-flat",
+        "go2-flat-randpol-lambda1",
         "--out",
         out.to_str().unwrap(),
         "--set",
@@ -401,7 +401,7 @@ fn the_flat_go2_task_trains_end_to_end_on_mujoco() {
     let (ok, _, err) = randpol(&[
         "train",
         "--preset",
-        "go2-randpol-paper",
+        "go2-rough-randpol-paper",
         "--out",
         rough.to_str().unwrap(),
         "--set",

@@ -104,7 +104,7 @@ fn exported_onnx_gives_the_checkpoint_actions_for_ppo_and_randpol() {
 fn a_go2_export_writes_the_deploy_file() {
     let run = export_matches(
         "export-go2",
-        "go2-randpol-flat",
+        "go2-flat-randpol-lambda1",
         &[
             "task.num_envs=8",
             "runner.max_iterations=1",

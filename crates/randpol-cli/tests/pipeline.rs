@@ -39,9 +39,9 @@ fn last_value(run: &Path, column: &str) -> Option<f64> {
 fn train_eval_report_on_the_go2_task() {
     let root = common::temp_dir("pipeline");
     let runs = [
-        ("go2-randpol-flat", root.join("rp-s1"), "1"),
-        ("go2-randpol-flat", root.join("rp-s2"), "2"),
-        ("go2-ppo-flat", root.join("ppo-s1"), "1"),
+        ("go2-flat-randpol-lambda1", root.join("rp-s1"), "1"),
+        ("go2-flat-randpol-lambda1", root.join("rp-s2"), "2"),
+        ("go2-flat-ppo", root.join("ppo-s1"), "1"),
     ];
     for (preset, dir, seed) in &runs {
         tiny_go2(preset, dir, seed);
@@ -148,7 +148,7 @@ fn train_eval_report_on_the_go2_task() {
         let got: f64 = row[col].parse().unwrap();
         assert!((got - want).abs() < 1e-9, "table {got} vs metrics {want}");
     }
-    // go2-randpol-flat is the paper's RANDPOL: the actor readout (400 x 12
+    // go2-flat-randpol-lambda1 is the paper's RANDPOL: the actor readout (400 x 12
     // + 12), the std (12) and the critic readout (401) train, 5,225; plus
     // the frozen 45-500-400 (223,400) and 60-500-400 (230,900) features:
     // 459,525.

@@ -117,7 +117,7 @@ fn write_run(dir: &Path, s: &Synth) {
 fn randpol(phase: f64) -> Synth {
     Synth {
         // The paper's recipe: random-feature critic, 5,225 trainable.
-        preset: "go2-randpol-flat-spec-text",
+        preset: "go2-flat-randpol-spec-text",
         iterations: 40,
         steps_per_iteration: 1024 * 50,
         seconds_per_iteration: 2.5,
@@ -131,7 +131,7 @@ fn randpol(phase: f64) -> Synth {
 
 fn ppo(iterations: usize, phase: f64) -> Synth {
     Synth {
-        preset: "go2-ppo-flat",
+        preset: "go2-flat-ppo",
         iterations,
         steps_per_iteration: 1024 * 24,
         seconds_per_iteration: 4.0,
@@ -225,7 +225,7 @@ fn randpol_under_a_trained_critic_is_its_own_group() {
     write_run(
         &d,
         &Synth {
-            preset: "go2-randpol-flat-mlp-critic",
+            preset: "go2-flat-randpol-mlp-critic",
             ..randpol(0.5)
         },
     );
@@ -240,7 +240,7 @@ fn randpol_under_a_trained_critic_is_its_own_group() {
     write_run(
         &d,
         &Synth {
-            preset: "go2-randpol-paper-flat",
+            preset: "go2-flat-randpol-reference",
             ..randpol(0.5)
         },
     );
@@ -281,7 +281,7 @@ fn a_group_of_two_recipes_names_the_settings_they_differ_in() {
     write_run(
         &d,
         &Synth {
-            preset: "go2-randpol-flat",
+            preset: "go2-flat-randpol-lambda1",
             ..randpol(0.5)
         },
     );
