@@ -43,6 +43,18 @@ enum Command {
 }
 
 fn main() {
+    // `--preset help` (train, sweep, params) is an answer, not an error.
+    let argv: Vec<String> = std::env::args().collect();
+    if argv
+        .windows(2)
+        .any(|w| w[0] == "--preset" && w[1] == "help")
+        || argv.iter().any(|a| a == "--preset=help")
+    {
+        // A closed pipe (`| head`) is not an error worth a panic.
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout(), "{}", randpol::config::presets_help());
+        return;
+    }
     let cli = Cli::parse();
     let result: Result<i32> = match cli.command {
         Command::Train(args) => train::run(args).map(train::Outcome::exit_code),

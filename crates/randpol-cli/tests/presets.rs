@@ -138,13 +138,13 @@ fn an_old_name_works_and_names_its_new_one_on_stderr() {
 
 #[test]
 fn preset_help_lists_the_new_names_and_the_old_ones() {
-    let (ok, _, err) = randpol(&["train", "--preset", "help"]);
-    assert!(!ok);
+    let (ok, out, _) = randpol(&["train", "--preset", "help"]);
+    assert!(ok, "`--preset help` is an answer, exit status 0");
     for (name, _) in PRESETS {
-        assert!(err.contains(name), "{name}: {err}");
+        assert!(out.contains(name), "{name}: {out}");
     }
     for (old, new) in RENAMED {
-        assert!(err.contains(&format!("{old} -> {new}")), "{err}");
+        assert!(out.contains(&format!("{old} -> {new}")), "{out}");
     }
 }
 
