@@ -4,7 +4,7 @@
 # at a 2-core scale on the flat task, 1024 envs x 50 steps), then an
 # ablation that turns its choices off one at a time.
 # 1. The recipe as it stands (initial std 1), seed 1, 40 iterations.
-# 2. The recipe with an initial std of 0.5, three seeds of 220 iterations
+# 2. The recipe with an initial std of 0.5, five seeds of 220 iterations
 #    (11.3M env steps), each evaluated on the fixed command grid.
 # 3. The ablation: 40 iterations (2.0M env steps) of the std-0.5 recipe with
 #    one choice reverted to randpol's default per run; the base is the
@@ -22,7 +22,7 @@ P=go2-flat-randpol-reference
 finished() { [ -f "$1/checkpoints/model_$(printf %06d "$2").safetensors" ]; }
 finished "$OUT/as-is-s1" 40 ||
   $B train --preset $P --out "$OUT/as-is-s1" --set runner.max_iterations=40
-$B sweep --preset $P --seeds 3 --out "$OUT/std05" --set model.init_std=0.5
+$B sweep --preset $P --seeds 5 --out "$OUT/std05" --set model.init_std=0.5
 ablate() {
   local name=$1; shift
   local args=()
@@ -42,3 +42,9 @@ ablate staggered-starts runner.random_episode_length=true
 finished "$OUT/ppo-std05-s1" 460 ||
   $B train --preset go2-flat-ppo-reference --out "$OUT/ppo-std05-s1" --set model.init_std=0.5
 [ -f "$OUT/ppo-std05-s1/eval.json" ] || $B eval "$OUT/ppo-std05-s1"
+# 5. The comparison's PPO: the same, with the curriculum check waiting for
+#    an ending episode (task.commands.missed_check=wait), 5 seeds; then the
+#    report over both sweeps.
+$B sweep --preset go2-flat-ppo-reference --seeds 5 --out "$OUT/ppo-wait" \
+  --set model.init_std=0.5 --set task.commands.missed_check=wait
+$B report "$OUT"/std05/*-s[1-5] "$OUT"/ppo-wait/*-s[1-5] --out "$OUT/comparison"
