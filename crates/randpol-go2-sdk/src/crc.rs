@@ -41,43 +41,34 @@ fn crc_of_c_layout(c: &[u8]) -> u32 {
     )
 }
 
-impl LowCmd {
-    /// The CRC this command should carry (the current `crc` is ignored).
-    pub fn compute_crc(&self) -> u32 {
-        let mut c = [0u8; <LowCmd as Message>::C_SIZE];
-        self.write_c_layout(&mut c)
-            .expect("a C_SIZE buffer holds the C layout");
-        crc_of_c_layout(&c)
-    }
+/// `compute_crc`, `fill_crc` and `crc_ok` for a message whose last field is
+/// its CRC over the rest of its C layout (LowCmd and LowState).
+macro_rules! crc_protected {
+    ($msg:ty) => {
+        impl $msg {
+            /// The CRC this message should carry (the current `crc` is ignored).
+            pub fn compute_crc(&self) -> u32 {
+                let mut c = [0u8; <$msg as Message>::C_SIZE];
+                self.write_c_layout(&mut c)
+                    .expect("a C_SIZE buffer holds the C layout");
+                crc_of_c_layout(&c)
+            }
 
-    /// Sets `crc`; call it after the last change and before encoding.
-    pub fn fill_crc(&mut self) {
-        self.crc = self.compute_crc();
-    }
+            /// Sets `crc`; call it after the last change and before encoding
+            /// (a controller's LowCmd, a simulator's LowState).
+            pub fn fill_crc(&mut self) {
+                self.crc = self.compute_crc();
+            }
 
-    /// Whether `crc` matches the rest of the command.
-    pub fn crc_ok(&self) -> bool {
-        self.crc == self.compute_crc()
-    }
+            /// Whether `crc` matches the rest of the message. Not every
+            /// LowState publisher sets it (unitree_mujoco's Python bridge
+            /// leaves it zero).
+            pub fn crc_ok(&self) -> bool {
+                self.crc == self.compute_crc()
+            }
+        }
+    };
 }
 
-impl LowState {
-    /// The CRC this state should carry (the current `crc` is ignored).
-    pub fn compute_crc(&self) -> u32 {
-        let mut c = [0u8; <LowState as Message>::C_SIZE];
-        self.write_c_layout(&mut c)
-            .expect("a C_SIZE buffer holds the C layout");
-        crc_of_c_layout(&c)
-    }
-
-    /// Sets `crc` (what a simulator publishing LowState does).
-    pub fn fill_crc(&mut self) {
-        self.crc = self.compute_crc();
-    }
-
-    /// Whether `crc` matches the rest of the state. Not every publisher
-    /// sets it (unitree_mujoco's Python bridge leaves it zero).
-    pub fn crc_ok(&self) -> bool {
-        self.crc == self.compute_crc()
-    }
-}
+crc_protected!(LowCmd);
+crc_protected!(LowState);
