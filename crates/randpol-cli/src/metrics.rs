@@ -22,7 +22,7 @@ use std::fs::File;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
-use crate::report::{EPISODES, LAST_EPISODES, WalkingCriterion, WalkingPoint};
+use crate::report::{LAST_EPISODES, WalkingCriterion, WalkingPoint};
 
 pub struct MetricsCsv {
     path: PathBuf,
@@ -448,7 +448,7 @@ impl Metrics {
     /// column the last logged value stands in.
     pub fn last_episodes_mean(&self, name: &str) -> Option<f64> {
         let c = self.column(name)?;
-        let Some(e) = self.column(EPISODES) else {
+        let Some(e) = self.column(TRAIN_EPISODES) else {
             return self.last(name);
         };
         let (mut sum, mut weight) = (0.0, 0.0);
@@ -478,7 +478,7 @@ impl Metrics {
         let (lin, out, eps) = (
             col(go2_keys::TRACK_LIN_VEL_XY)?,
             col(go2_keys::TIME_OUT)?,
-            col(EPISODES)?,
+            col(TRAIN_EPISODES)?,
         );
         for i in 0..self.rows.len() {
             let row = &self.rows[i];

@@ -36,7 +36,7 @@ impl Report {
             "reward.png",
             "Mean episodic reward",
             "mean reward (last 100 episodes)",
-            MEAN_REWARD,
+            TRAIN_MEAN_REWARD,
         )?;
         single(
             "track_lin_vel.png",
@@ -57,12 +57,12 @@ impl Report {
                 Panel {
                     title: "Command curriculum: forward velocity".into(),
                     y_desc: "lin_vel_x_max (m/s)".into(),
-                    curves: self.curves(LIN_VEL_MAX),
+                    curves: self.curves(go2_keys::LIN_VEL_X_MAX),
                 },
                 Panel {
                     title: "Command curriculum: yaw rate".into(),
                     y_desc: "ang_vel_z_max (rad/s)".into(),
-                    curves: self.curves(ANG_VEL_MAX),
+                    curves: self.curves(go2_keys::ANG_VEL_Z_MAX),
                 },
             ],
         )

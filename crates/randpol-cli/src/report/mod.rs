@@ -65,14 +65,9 @@ pub const CURRICULUM_FIGURE_SIZE: (u32, u32) = (1600, 650);
 /// Overrides the font search: a path to a .ttf file.
 pub const FONT_ENV: &str = "RANDPOL_FONT";
 
-pub(crate) const EPISODES: &str = TRAIN_EPISODES;
-const MEAN_REWARD: &str = TRAIN_MEAN_REWARD;
-const LIN_VEL_MAX: &str = go2_keys::LIN_VEL_X_MAX;
-const ANG_VEL_MAX: &str = go2_keys::ANG_VEL_Z_MAX;
-
 /// Table I's columns: heading, metrics.csv column, CSV / eval.json name.
 pub const TABLE1_METRICS: [(&str, &str, &str); 5] = [
-    ("mean reward", MEAN_REWARD, "mean_reward"),
+    ("mean reward", TRAIN_MEAN_REWARD, "mean_reward"),
     (
         "track_lin_vel_xy",
         go2_keys::TRACK_LIN_VEL_XY,

@@ -104,7 +104,7 @@ impl Run {
     /// Table I's five values for this run.
     pub fn table1(&self) -> [Option<f64>; 5] {
         TABLE1_METRICS.map(|(_, col, _)| {
-            if col == MEAN_REWARD {
+            if col == TRAIN_MEAN_REWARD {
                 // Already a mean over the last 100 episodes, kept by the runner.
                 self.metrics.last(col)
             } else {
