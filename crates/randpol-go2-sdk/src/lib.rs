@@ -51,6 +51,7 @@ mod crc;
 mod error;
 mod gamepad;
 mod msg;
+pub mod transport;
 
 pub use cdr::{CDR_LE_HEADER, HEADER_LEN, MAX_TRAILING_PADDING};
 pub use crc::unitree_crc32;
@@ -60,6 +61,7 @@ pub use msg::{
     BmsCmd, BmsState, ImuState, LowCmd, LowState, Message, MotorCmd, MotorState, NUM_MOTORS,
     SportModeState, TimeSpec, WirelessController,
 };
+pub use transport::{SampleReader, SampleWriter, Taken, Transport, TransportError};
 
 /// Commands to the robot (or simulator): [`LowCmd`].
 pub const TOPIC_LOWCMD: &str = "rt/lowcmd";
