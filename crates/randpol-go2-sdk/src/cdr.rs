@@ -243,17 +243,26 @@ pub(crate) fn decode_into<T: Field>(value: &mut T, buf: &[u8]) -> Result<(), Dec
         return Err(DecodeError::UnsupportedEncapsulation { id });
     }
     // The options field (header[2..4]) carries at most a padding count for
-    // plain CDR; the length checks below make it unnecessary to read.
+    // plain CDR; the length checks in decode_body_into make it unnecessary
+    // to read.
+    decode_body_into(value, body)
+}
+
+/// Decodes a body whose encapsulation a transport has already read (and
+/// found to be little-endian plain CDR). Up to [`MAX_TRAILING_PADDING`]
+/// bytes may follow it.
+pub(crate) fn decode_body_into<T: Field>(value: &mut T, body: &[u8]) -> Result<(), DecodeError> {
+    let body_len = cdr_size::<T>();
     if body.len() < body_len {
         return Err(DecodeError::TooShort {
             needed: HEADER_LEN + body_len,
-            got: buf.len(),
+            got: HEADER_LEN + body.len(),
         });
     }
     if body.len() - body_len > MAX_TRAILING_PADDING {
         return Err(DecodeError::TrailingBytes {
             expected: HEADER_LEN + body_len,
-            got: buf.len(),
+            got: HEADER_LEN + body.len(),
         });
     }
     let mut r = Reader { body, pos: 0 };

@@ -31,6 +31,11 @@ pub trait Message: Sized + Default {
     /// `self` is unchanged. Up to 3 bytes of trailing padding are allowed.
     fn decode_into(&mut self, sample: &[u8]) -> Result<(), DecodeError>;
 
+    /// Decodes the body of a sample whose encapsulation header a transport
+    /// has already checked to be [`cdr::CDR_LE_HEADER`]'s (DDS hands the
+    /// two over separately); otherwise like [`decode_into`](Self::decode_into).
+    fn decode_body_into(&mut self, body: &[u8]) -> Result<(), DecodeError>;
+
     /// Decodes a whole sample (header included).
     fn decode(sample: &[u8]) -> Result<Self, DecodeError> {
         let mut value = Self::default();
@@ -55,6 +60,9 @@ macro_rules! message {
             }
             fn decode_into(&mut self, sample: &[u8]) -> Result<(), DecodeError> {
                 cdr::decode_into(self, sample)
+            }
+            fn decode_body_into(&mut self, body: &[u8]) -> Result<(), DecodeError> {
+                cdr::decode_body_into(self, body)
             }
             fn write_c_layout(&self, out: &mut [u8]) -> Result<usize, EncodeError> {
                 cdr::write_c_layout(self, out)
