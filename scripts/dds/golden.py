@@ -1,0 +1,56 @@
+"""Writes the golden samples that crates/randpol-go2-sdk/tests/golden.rs
+compares randpol's encoder with: each unitree_go type, every field set to
+the pattern of unitree_go.pattern(), serialized by Cyclone DDS's own Python
+serializer (XCDR1 little-endian, as Cyclone sends these @final types).
+LowCmd_ and LowState_ carry a valid Unitree CRC (computed here, over the C
+layout) instead of the pattern's value in their crc field, and LowCmd_ also
+comes as the SDK's "stop" command.
+
+Run through scripts/dds/golden.sh, which finds the Cyclone DDS that
+scripts/setup-cyclonedds.sh installed. The output is committed; rerun only
+when a type changes.
+"""
+
+import importlib.metadata
+import os
+import sys
+
+import unitree_go as u
+
+OUT = sys.argv[1]
+
+TYPES = [
+    u.MotorCmd_, u.BmsCmd_, u.LowCmd_, u.IMUState_, u.MotorState_,
+    u.BmsState_, u.LowState_, u.WirelessController_, u.SportModeState_,
+]
+
+
+def write(name, sample):
+    data = sample.serialize()
+    with open(os.path.join(OUT, name), "wb") as f:
+        f.write(data)
+    return len(data)
+
+
+lines = [f"cyclonedds {importlib.metadata.version('cyclonedds')} (Python), written by scripts/dds/golden.py",
+         "file bytes"]
+for cls in TYPES:
+    sample = u.pattern(cls)
+    if cls in (u.LowCmd_, u.LowState_):
+        sample.crc = u.unitree_crc(sample)
+    name = f"{cls.__name__}.pattern.cdr"
+    lines.append(f"{name} {write(name, sample)}")
+
+stop = u.zero(u.LowCmd_)
+stop.head = [0xFE, 0xEF]
+stop.level_flag = 0xFF
+for m in stop.motor_cmd:
+    m.mode = 0x01
+    m.q = 2.146e9
+    m.dq = 16000.0
+stop.crc = u.unitree_crc(stop)
+lines.append(f"LowCmd_.stop.cdr {write('LowCmd_.stop.cdr', stop)} crc 0x{stop.crc:08x}")
+
+with open(os.path.join(OUT, "MANIFEST.txt"), "w") as f:
+    f.write("\n".join(lines) + "\n")
+print("\n".join(lines))
