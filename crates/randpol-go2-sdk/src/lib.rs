@@ -1,7 +1,9 @@
 //! The Unitree Go2 low-level protocol, in pure Rust: the `unitree_go`
 //! DDS message types, their wire encoding, the command/state checksum, the
-//! stop constants and the gamepad bytes. No DDS and no MuJoCo here; a DDS
-//! transport will sit behind a trait elsewhere and move these bytes.
+//! stop constants and the gamepad bytes; and `deploy.toml`, the file that
+//! tells a robot runtime how a policy was trained ([`deploy_file`]). No DDS
+//! and no MuJoCo here; a DDS transport sits behind the [`transport`] traits
+//! elsewhere and moves these bytes.
 //!
 //! What it is built on (all public):
 //! - The message types are those of Unitree's `unitree_go` IDL, as
@@ -48,6 +50,7 @@
 
 mod cdr;
 mod crc;
+pub mod deploy_file;
 mod error;
 mod gamepad;
 mod msg;
@@ -55,6 +58,9 @@ pub mod transport;
 
 pub use cdr::{CDR_LE_HEADER, HEADER_LEN, MAX_TRAILING_PADDING};
 pub use crc::unitree_crc32;
+pub use deploy_file::{
+    DeployConfig, DeployFileError, ObservationLayout, ObservationTerm, TermKind,
+};
 pub use error::{DecodeError, EncodeError};
 pub use gamepad::{Buttons, Gamepad};
 pub use msg::{
