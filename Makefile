@@ -9,11 +9,12 @@ RUN_DIR ?= runs/main-$(STAMP)
 
 .PHONY: setup build run test bench lint
 
-# MuJoCo 3.17.0 and the figures' font into third_party/ (idempotent; see
-# scripts/setup-mujoco.sh and scripts/setup-fonts.sh).
+# MuJoCo 3.17.0, the figures' font and Cyclone DDS (the real DDS peer of
+# the transport tests) into third_party/ (idempotent; see scripts/setup-*.sh).
 setup:
 	./scripts/setup-mujoco.sh
 	./scripts/setup-fonts.sh
+	./scripts/setup-cyclonedds.sh
 
 build: setup
 	$(CARGO) build --release --locked

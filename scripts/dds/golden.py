@@ -38,6 +38,7 @@ for cls in TYPES:
     sample = u.pattern(cls)
     if cls in (u.LowCmd_, u.LowState_):
         sample.crc = u.unitree_crc(sample)
+        assert sample.crc == u.unitree_crc(sample, bitwise=True)
     name = f"{cls.__name__}.pattern.cdr"
     lines.append(f"{name} {write(name, sample)}")
 

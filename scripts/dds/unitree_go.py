@@ -281,14 +281,12 @@ def c_layout(obj):
     return bytes(out)
 
 
-def unitree_crc(obj):
-    """Unitree's checksum of a LowCmd_ or LowState_: CRC-32 with polynomial
-    0x04C11DB7, initial value 0xFFFFFFFF, no reflection, no final XOR, fed
-    MSB first with the C struct's little-endian 32-bit words, all but the
-    last (the crc field itself)."""
-    c = c_layout(obj)
+def _crc_bitwise(words):
+    """The checksum's definition: CRC-32 with polynomial 0x04C11DB7, initial
+    value 0xFFFFFFFF, no reflection, no final XOR, each 32-bit word fed most
+    significant bit first."""
     crc = 0xFFFFFFFF
-    for (word,) in struct.iter_unpack("<I", c[:-4]):
+    for word in words:
         for bit in range(31, -1, -1):
             top = crc & 0x80000000
             crc = (crc << 1) & 0xFFFFFFFF
@@ -297,3 +295,35 @@ def unitree_crc(obj):
             if (word >> bit) & 1:
                 crc ^= 0x04C11DB7
     return crc
+
+
+def _table():
+    table = []
+    for byte in range(256):
+        crc = byte << 24
+        for _ in range(8):
+            crc = ((crc << 1) ^ 0x04C11DB7 if crc & 0x80000000 else crc << 1) & 0xFFFFFFFF
+        table.append(crc)
+    return table
+
+
+_TABLE = _table()
+
+
+def _crc_bytewise(data):
+    """The same CRC a byte at a time over the words' big-endian bytes (the
+    usual table-driven CRC-32/MPEG-2), about 30 times faster in Python."""
+    crc = 0xFFFFFFFF
+    for b in data:
+        crc = ((crc << 8) & 0xFFFFFFFF) ^ _TABLE[(crc >> 24) ^ b]
+    return crc
+
+
+def unitree_crc(obj, bitwise=False):
+    """Unitree's checksum of a LowCmd_ or LowState_ over its C layout's
+    little-endian 32-bit words, all but the last (the crc field itself)."""
+    c = c_layout(obj)[:-4]
+    words = [w for (w,) in struct.iter_unpack("<I", c)]
+    if bitwise:
+        return _crc_bitwise(words)
+    return _crc_bytewise(struct.pack(f">{len(words)}I", *words))
