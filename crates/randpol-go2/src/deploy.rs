@@ -3,7 +3,9 @@
 //! motor commands.
 //!
 //! - [`DeployConfig`], written as `deploy.toml` (the project's config
-//!   format, every key commented by [`annotate_toml`]).
+//!   format, every key commented by [`annotate_toml`]). Its types live in
+//!   `randpol_go2_sdk::deploy_file`, so that the robot runtime reads the
+//!   file without linking MuJoCo; they are re-exported here.
 //! - [`RlLabDeploy`], the same values in Unitree RL Lab's `params/deploy.yaml`
 //!   layout, which its C++ deploy (`State_RLBase`) loads beside
 //!   `exported/policy.onnx`.
@@ -19,72 +21,13 @@ use crate::env::{
     OBS_JOINT_POS, OBS_JOINT_VEL, OBS_LAST_ACTION,
 };
 use crate::model::PHYSICS_DT;
-use crate::{DEFAULT_POSE, Go2TaskConfig, JOINT_IDS_MAP, NUM_JOINTS, names};
+use crate::{DEFAULT_POSE, Go2TaskConfig, JOINT_IDS_MAP, JOINT_POS_LIMITS, NUM_JOINTS, names};
+pub use randpol_go2_sdk::deploy_file::{DeployConfig, ObservationLayout, ObservationTerm};
 use serde::de::{MapAccess, Visitor};
 use serde::ser::SerializeMap;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use std::collections::BTreeMap;
 use std::fmt;
-
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct DeployConfig {
-    /// Policy period (s): physics dt x decimation.
-    pub step_dt: f64,
-    /// Policy joint `i` drives SDK motor `joint_ids_map[i]`.
-    pub joint_ids_map: [usize; NUM_JOINTS],
-    /// Joint names in policy order and in SDK order.
-    pub policy_joint_names: Vec<String>,
-    pub sdk_joint_names: Vec<String>,
-    /// PD gains per SDK motor (the robot's own PD runs them): SDK order,
-    /// `motor_cmd[m].kp = stiffness[m]`.
-    pub stiffness: [f64; NUM_JOINTS],
-    pub damping: [f64; NUM_JOINTS],
-    /// Joint target = `action_scale * action + default_joint_pos`, policy
-    /// order; target `i` goes to `motor_cmd[joint_ids_map[i]].q`.
-    pub default_joint_pos: [f64; NUM_JOINTS],
-    pub action_scale: f64,
-    /// Command limits the policy was trained up to: vx (m/s), vy, wz (rad/s).
-    pub lin_vel_x: [f64; 2],
-    pub lin_vel_y: [f64; 2],
-    pub ang_vel_z: [f64; 2],
-    pub observation: ObservationLayout,
-}
-
-/// The policy observation: terms in order, each element
-/// `clamp(value, -clip, clip) * scale` (clip first, then scale, as the env's
-/// `write_obs` computes it).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ObservationLayout {
-    pub dim: usize,
-    pub clip: f64,
-    /// Always false: the clip comes before the scale. Named after Unitree RL
-    /// Lab's `scale_first` (its default is false too). Absent in files
-    /// written before the key existed, which meant the same.
-    #[serde(default)]
-    pub scale_first: bool,
-    /// Whether `policy.onnx` normalizes its input itself (the training run's
-    /// observation normalizer folded in as `Sub`, `Mul` and, with a clip,
-    /// `Clip`); false when the run had no normalizer. Either way the runtime
-    /// feeds the clipped, scaled observation and never normalizes it.
-    pub normalizer_in_onnx: bool,
-    pub terms: Vec<ObservationTerm>,
-}
-
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ObservationTerm {
-    /// Isaac Lab's observation function name (Unitree RL Lab's deploy
-    /// registers the same names).
-    pub name: String,
-    /// First index in the observation vector.
-    pub offset: usize,
-    pub dim: usize,
-    pub scale: f64,
-    /// What the runtime reads it from.
-    pub source: String,
-}
 
 /// The deploy file of a policy trained on `task`; `normalizer_in_onnx` says
 /// whether its `policy.onnx` carries an observation normalizer.
@@ -111,6 +54,7 @@ pub fn deploy_config(task: &Go2TaskConfig, normalizer_in_onnx: bool) -> DeployCo
         damping,
         default_joint_pos: DEFAULT_POSE,
         action_scale: task.action_scale,
+        joint_pos_limits: JOINT_POS_LIMITS,
         lin_vel_x: task.commands.lin_vel_x_limit,
         lin_vel_y: [0.0, 0.0],
         ang_vel_z: task.commands.ang_vel_z_limit,
@@ -188,6 +132,10 @@ fn toml_comment(table: &str, key: &str) -> Option<&'static [&'static str]> {
             "action_scale * action[i] + default_joint_pos[i].",
         ],
         ("", "action_scale") => &["Applied to the raw policy output; actions are not clipped."],
+        ("", "joint_pos_limits") => &[
+            "POLICY order: [lo, hi] (rad) of each joint, the model's joint range; the",
+            "runtime clamps every position target to it.",
+        ],
         ("", "lin_vel_x") => &[
             "Command ranges the policy was trained up to; clamp the user's command to them.",
             "vx (m/s).",
@@ -473,9 +421,26 @@ mod tests {
         for w in terms.windows(2) {
             assert_eq!(w[0].offset + w[0].dim, w[1].offset, "terms are contiguous");
         }
+        assert_eq!(d.joint_pos_limits, crate::JOINT_POS_LIMITS);
+        // Calves (policy joints 8..12) bend backwards only.
+        assert_eq!(d.joint_pos_limits[8], [-2.7227, -0.83776]);
         let text = toml::to_string(&d).unwrap();
         let back: DeployConfig = toml::from_str(&text).unwrap();
         assert_eq!(back, d);
+    }
+
+    #[test]
+    fn the_robot_runtime_accepts_the_exported_file() {
+        for normalizer in [false, true] {
+            let d = deploy_config(&Go2TaskConfig::default(), normalizer);
+            let text = format!(
+                "# a header line\n{}",
+                annotate_toml(&toml::to_string(&d).unwrap())
+            );
+            let back = DeployConfig::from_toml_str(&text, "exported/deploy.toml")
+                .unwrap_or_else(|e| panic!("{e}"));
+            assert_eq!(back, d);
+        }
     }
 
     #[test]
@@ -499,7 +464,7 @@ mod tests {
                 keys += 1;
             }
         }
-        assert_eq!(keys, 11 + 4, "top-level and [observation] keys");
+        assert_eq!(keys, 12 + 4, "top-level and [observation] keys");
         let above = |key: &str| {
             let n = lines
                 .iter()
@@ -517,6 +482,7 @@ mod tests {
         assert!(above("damping").contains("SDK motor order"));
         assert!(above("default_joint_pos").contains("POLICY order"));
         assert!(above("policy_joint_names").contains("POLICY order"));
+        assert!(above("joint_pos_limits").contains("POLICY order"));
         assert!(above("clip").contains("clip first, then scale"));
         assert!(above("normalizer_in_onnx").contains("folded into policy.onnx"));
         assert!(text.contains("scale_first = false\n"));

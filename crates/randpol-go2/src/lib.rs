@@ -24,8 +24,8 @@ pub mod rewards;
 pub use config::{CommandConfig, Go2TaskConfig, RandomizationConfig, RewardWeights, TaskVariant};
 pub use env::Go2VecEnv;
 pub use model::{
-    DEFAULT_POSE, GO2_XML, Go2Ids, Go2Model, JOINT_IDS_MAP, LEGS, NUM_JOINTS, NUM_LEGS,
-    TORQUE_LIMITS, names,
+    DEFAULT_POSE, GO2_XML, Go2Ids, Go2Model, JOINT_IDS_MAP, JOINT_POS_LIMITS, LEGS, NUM_JOINTS,
+    NUM_LEGS, TORQUE_LIMITS, names,
 };
 /// Re-exported so dependents use exactly the mujoco-rs this crate links.
 pub use mujoco_rs;

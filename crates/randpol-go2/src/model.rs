@@ -136,6 +136,33 @@ pub const DEFAULT_POSE: [f64; NUM_JOINTS] = [
     0.1, -0.1, 0.1, -0.1, 0.8, 0.8, 1.0, 1.0, -1.5, -1.5, -1.5, -1.5,
 ];
 
+/// Joint ranges `[lo, hi]` (rad), policy order, as `assets/go2.xml` sets
+/// them (a test compares them with the compiled model): hips +/-60 deg, front
+/// thighs -90..200 deg, rear thighs -30..260 deg, calves -156..-48 deg.
+/// Export writes them into the deploy file, where the robot runtime, which
+/// cannot read the MJCF, clamps its position targets to them.
+#[allow(clippy::approx_constant)]
+pub const JOINT_POS_LIMITS: [[f64; 2]; NUM_JOINTS] = {
+    let hip = [-1.0472, 1.0472];
+    let front_thigh = [-1.5708, 3.4907];
+    let rear_thigh = [-0.5236, 4.5379];
+    let calf = [-2.7227, -0.83776];
+    [
+        hip,
+        hip,
+        hip,
+        hip,
+        front_thigh,
+        front_thigh,
+        rear_thigh,
+        rear_thigh,
+        calf,
+        calf,
+        calf,
+        calf,
+    ]
+};
+
 /// Motor torque limits (N m), policy order: 23.7 for hips and thighs, 45.43
 /// for the calves (whose extra reduction roughly doubles the torque).
 pub const TORQUE_LIMITS: [f64; NUM_JOINTS] = [

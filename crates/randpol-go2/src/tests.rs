@@ -81,6 +81,7 @@ fn joint_ranges_axes_and_dynamics() {
         let j = ids.joints[i];
         let name = names::POLICY_JOINTS[i];
         assert_eq!(&m.jnt_range()[j], want, "{name} range");
+        assert_eq!(&crate::JOINT_POS_LIMITS[i], want, "{name} range exported");
         let axis = if i < 4 {
             [1.0, 0.0, 0.0]
         } else {
@@ -128,6 +129,11 @@ fn joint_orders_and_sdk_map() {
         seen[sdk] = true;
         assert_eq!(names::SDK_JOINTS[sdk], names::POLICY_JOINTS[i]);
     }
+    // The robot runtime checks deploy files against the SDK crate's names.
+    assert_eq!(
+        names::SDK_JOINTS,
+        randpol_go2_sdk::deploy_file::SDK_JOINT_NAMES
+    );
     // SDK order: FR FL RR RL, each hip thigh calf.
     for (k, leg) in ["FR", "FL", "RR", "RL"].iter().enumerate() {
         for (part, name) in ["hip", "thigh", "calf"].iter().enumerate() {
