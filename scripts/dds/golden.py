@@ -15,6 +15,7 @@ import importlib.metadata
 import os
 import sys
 
+import unitree_api as api
 import unitree_go as u
 
 OUT = sys.argv[1]
@@ -51,6 +52,15 @@ for m in stop.motor_cmd:
     m.dq = 16000.0
 stop.crc = u.unitree_crc(stop)
 lines.append(f"LowCmd_.stop.cdr {write('LowCmd_.stop.cdr', stop)} crc 0x{stop.crc:08x}")
+
+# The variable-length RPC types, with values of our choosing that exercise
+# the 8-byte alignment, a string and a sequence (api.rs's golden test uses
+# the same values).
+req = api.request(id=0x0102030405060708, api_id=1003, parameter='{"k":1}', binary=[1, 2, 3],
+                  lease=-7, priority=5, noreply=True)
+lines.append(f"Request_.cdr {write('Request_.cdr', req)}")
+resp = api.response(id=-2, api_id=1001, code=3, data='{"form":"0","name":"normal"}', binary=[-1, 2])
+lines.append(f"Response_.cdr {write('Response_.cdr', resp)}")
 
 with open(os.path.join(OUT, "MANIFEST.txt"), "w") as f:
     f.write("\n".join(lines) + "\n")

@@ -6,7 +6,7 @@
 //! with Unitree's side, which is Cyclone DDS (0.10.2 on the robot):
 //!
 //! - **Keyless topics** (`NO_KEY` entities): Unitree's types have no key.
-//! - **Type names verbatim** ([`Message::TYPE_NAME`],
+//! - **Type names verbatim** ([`Sample::DDS_TYPE_NAME`],
 //!   `unitree_go::msg::dds_::LowCmd_`, ...): with no type information in
 //!   discovery, Cyclone matches a reader and a writer by topic and type
 //!   name. RustDDS sends no `TYPE_INFORMATION` parameter, which matters
@@ -25,8 +25,7 @@
 //! allocates nothing.
 
 use randpol_go2_sdk::{
-    CDR_LE_HEADER, HEADER_LEN, Message, SampleReader, SampleWriter, Taken, Transport,
-    TransportError,
+    CDR_LE_HEADER, HEADER_LEN, Sample, SampleReader, SampleWriter, Taken, Transport, TransportError,
 };
 use rustdds::bytes::Bytes;
 use rustdds::no_key::{self, DataReader, DataWriter};
@@ -204,7 +203,7 @@ impl RustDds {
         self.domain
     }
 
-    fn topic<M: Message>(
+    fn topic<M: Sample>(
         &self,
         name: &str,
         qos: &QosPolicies,
@@ -212,16 +211,16 @@ impl RustDds {
         self.participant
             .create_topic(
                 name.to_string(),
-                M::TYPE_NAME.to_string(),
+                M::DDS_TYPE_NAME.to_string(),
                 qos,
                 TopicKind::NoKey,
             )
-            .map_err(|e| TransportError::new(format!("topic '{name}' ({})", M::TYPE_NAME), e))
+            .map_err(|e| TransportError::new(format!("topic '{name}' ({})", M::DDS_TYPE_NAME), e))
     }
 }
 
 /// Writes `M` samples on one topic.
-pub struct DdsWriter<M: Message> {
+pub struct DdsWriter<M: Sample> {
     writer: DataWriter<Payload, PassThrough>,
     buf: Vec<u8>,
     topic: String,
@@ -229,17 +228,17 @@ pub struct DdsWriter<M: Message> {
 }
 
 /// Reads `M` samples from one topic.
-pub struct DdsReader<M: Message> {
+pub struct DdsReader<M: Sample> {
     reader: DataReader<Payload, PassThrough>,
     topic: String,
     _m: PhantomData<M>,
 }
 
 impl Transport for RustDds {
-    type Writer<M: Message> = DdsWriter<M>;
-    type Reader<M: Message> = DdsReader<M>;
+    type Writer<M: Sample> = DdsWriter<M>;
+    type Reader<M: Sample> = DdsReader<M>;
 
-    fn writer<M: Message>(&self, topic: &str) -> Result<DdsWriter<M>, TransportError> {
+    fn writer<M: Sample>(&self, topic: &str) -> Result<DdsWriter<M>, TransportError> {
         let qos = writer_qos();
         let t = self.topic::<M>(topic, &qos)?;
         let writer = self
@@ -248,13 +247,13 @@ impl Transport for RustDds {
             .map_err(|e| TransportError::new(format!("writer on '{topic}'"), e))?;
         Ok(DdsWriter {
             writer,
-            buf: vec![0; M::ENCODED_LEN],
+            buf: Vec::new(),
             topic: topic.to_string(),
             _m: PhantomData,
         })
     }
 
-    fn reader<M: Message>(&self, topic: &str) -> Result<DdsReader<M>, TransportError> {
+    fn reader<M: Sample>(&self, topic: &str) -> Result<DdsReader<M>, TransportError> {
         let qos = reader_qos();
         let t = self.topic::<M>(topic, &qos)?;
         let reader = self
@@ -269,10 +268,12 @@ impl Transport for RustDds {
     }
 }
 
-impl<M: Message> SampleWriter<M> for DdsWriter<M> {
+impl<M: Sample> SampleWriter<M> for DdsWriter<M> {
     fn write(&mut self, msg: &M) -> Result<(), TransportError> {
+        // Grows once for fixed-size messages; RPC requests vary in length.
+        self.buf.resize(msg.sample_len(), 0);
         let n = msg
-            .encode(&mut self.buf)
+            .write_sample(&mut self.buf)
             .map_err(|e| TransportError::new(format!("encoding for '{}'", self.topic), e))?;
         debug_assert_eq!(self.buf[..HEADER_LEN], CDR_LE_HEADER);
         let payload = Payload {
@@ -285,7 +286,7 @@ impl<M: Message> SampleWriter<M> for DdsWriter<M> {
     }
 }
 
-impl<M: Message> SampleReader<M> for DdsReader<M> {
+impl<M: Sample> SampleReader<M> for DdsReader<M> {
     fn take_latest(&mut self, into: &mut M) -> Result<Taken, TransportError> {
         let mut taken = Taken::default();
         loop {
@@ -298,7 +299,7 @@ impl<M: Message> SampleReader<M> for DdsReader<M> {
             // Each sample is decoded in arrival order, so `into` ends up with
             // the newest one that decodes; a failed decode leaves it as it was.
             let ok = payload.encoding == RepresentationIdentifier::CDR_LE
-                && into.decode_body_into(&payload.body).is_ok();
+                && into.read_body(&payload.body).is_ok();
             if ok {
                 taken.samples += 1;
             } else {

@@ -1,13 +1,16 @@
 //! RustDDS against a real Cyclone DDS on loopback, both ways.
 //!
-//! The peer is `scripts/dds/peer.py` on Cyclone DDS 11.0.1 (installed by
-//! `make setup` into third_party/). It publishes `LowState_` with Unitree's
+//! The peers are Python programs on Cyclone DDS 11.0.1 (installed by
+//! `make setup` into third_party/). `scripts/dds/peer.py` publishes `LowState_` with Unitree's
 //! CRC, checks the CRC of every `LowCmd_` it receives and echoes the first
 //! motor's command back in its state. The test passes only if our reader
 //! decoded Cyclone's state with a valid CRC, Cyclone decoded our commands
 //! with valid CRCs, and our command's values came back.
+//! `scripts/dds/services.py` stands in for the robot's motion_switcher and
+//! sport services, for the sport-mode release.
 
 use randpol_dds::RustDds;
+use randpol_go2_sdk::api::{ReleaseTiming, release_sport_mode};
 use randpol_go2_sdk::{
     LowCmd, LowState, SampleReader, SampleWriter, TOPIC_LOWCMD, TOPIC_LOWSTATE, Transport,
 };
@@ -28,6 +31,20 @@ struct Peer {
 
 impl Peer {
     fn start(domain: u16, commands: usize) -> Peer {
+        Self::spawn(
+            "peer.py",
+            &[
+                "--domain",
+                &domain.to_string(),
+                "--commands",
+                &commands.to_string(),
+                "--seconds",
+                "30",
+            ],
+        )
+    }
+
+    fn spawn(script: &str, args: &[&str]) -> Peer {
         let cyclone = root().join("third_party/cyclonedds-11.0.1");
         assert!(
             cyclone.is_dir(),
@@ -36,9 +53,9 @@ impl Peer {
         );
         let python = std::env::var("PYTHON").unwrap_or_else(|_| "python3".into());
         let mut child = Command::new(python)
-            .arg(root().join("scripts/dds/peer.py"))
-            .args(["--domain", &domain.to_string(), "--interface", "lo"])
-            .args(["--commands", &commands.to_string(), "--seconds", "30"])
+            .arg(root().join("scripts/dds").join(script))
+            .args(["--interface", "lo"])
+            .args(args)
             .env(
                 "PYTHONPATH",
                 format!(
@@ -49,7 +66,7 @@ impl Peer {
             )
             .stdout(Stdio::piped())
             .spawn()
-            .expect("start scripts/dds/peer.py");
+            .unwrap_or_else(|e| panic!("start scripts/dds/{script}: {e}"));
         let stdout = child.stdout.take().unwrap();
         let (tx, lines) = channel();
         std::thread::spawn(move || {
@@ -84,8 +101,8 @@ impl Drop for Peer {
 
 /// A domain of its own per test process, so parallel test runs on one
 /// machine do not see each other.
-fn test_domain() -> u16 {
-    120 + (std::process::id() % 100) as u16
+fn test_domain(offset: u16) -> u16 {
+    20 + offset + 2 * (std::process::id() % 100) as u16
 }
 
 fn json_number(line: &str, key: &str) -> f64 {
@@ -101,7 +118,7 @@ fn json_number(line: &str, key: &str) -> f64 {
 
 #[test]
 fn lowstate_from_cyclone_and_lowcmd_to_cyclone() {
-    let domain = test_domain();
+    let domain = test_domain(0);
     const COMMANDS: usize = 60;
     let peer = Peer::start(domain, COMMANDS);
     peer.expect("ready", Duration::from_secs(20));
@@ -158,4 +175,39 @@ fn lowstate_from_cyclone_and_lowcmd_to_cyclone() {
     };
     assert_eq!(json_number(&done, "crc_bad"), 0.0, "{done}");
     assert!(json_number(&done, "received") >= COMMANDS as f64, "{done}");
+}
+
+#[test]
+fn sport_mode_release_against_cyclone_services() {
+    let domain = test_domain(1);
+    let services = Peer::spawn(
+        "services.py",
+        &["--domain", &domain.to_string(), "--seconds", "30"],
+    );
+    services.expect("ready", Duration::from_secs(20));
+    let dds = RustDds::new(domain, Some("lo")).unwrap();
+    let timing = ReleaseTiming {
+        stand_down: Duration::from_millis(100),
+        after_release: Duration::from_millis(100),
+        call_timeout: Duration::from_secs(15),
+    };
+    let mut said = Vec::new();
+    let released = release_sport_mode(&dds, timing, |line| said.push(line.to_string())).unwrap();
+    assert_eq!(released, vec!["normal".to_string()], "{said:?}");
+    // The services saw CheckMode, StandDown, ReleaseMode, CheckMode, in order.
+    let mut calls = Vec::new();
+    loop {
+        let line = services
+            .lines
+            .recv_timeout(Duration::from_secs(10))
+            .expect("services.py output");
+        if line.contains("\"event\": \"done\"") {
+            assert!(line.contains("\"released\": true"), "{line}");
+            break;
+        }
+        if line.contains("\"event\": \"request\"") {
+            calls.push(json_number(&line, "api_id") as i64);
+        }
+    }
+    assert_eq!(calls, vec![1001, 1005, 1003, 1001], "{said:?}");
 }

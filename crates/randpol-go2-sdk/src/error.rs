@@ -35,6 +35,12 @@ pub enum DecodeError {
     /// likely another type or another representation (an XCDR2 body of an
     /// array of structs is longer than the XCDR1 one).
     TrailingBytes { expected: usize, got: usize },
+    /// A variable-length field (string, sequence) that does not parse:
+    /// which one, and why.
+    Malformed {
+        field: &'static str,
+        why: &'static str,
+    },
 }
 
 /// The representation identifiers of DDS-XTypes (big-endian on the wire).
@@ -73,6 +79,7 @@ impl fmt::Display for DecodeError {
                 "sample is {got} bytes but this type takes {expected} (plus at most 3 padding \
                  bytes): wrong type or representation"
             ),
+            Self::Malformed { field, why } => write!(f, "malformed `{field}`: {why}"),
         }
     }
 }

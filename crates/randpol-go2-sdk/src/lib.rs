@@ -48,6 +48,7 @@
 //! assert!(LowState::decode(&buf[..100]).is_err());
 //! ```
 
+pub mod api;
 mod cdr;
 mod crc;
 pub mod deploy_file;
@@ -67,7 +68,7 @@ pub use msg::{
     BmsCmd, BmsState, ImuState, LowCmd, LowState, Message, MotorCmd, MotorState, NUM_MOTORS,
     SportModeState, TimeSpec, WirelessController,
 };
-pub use transport::{SampleReader, SampleWriter, Taken, Transport, TransportError};
+pub use transport::{Sample, SampleReader, SampleWriter, Taken, Transport, TransportError};
 
 /// Commands to the robot (or simulator): [`LowCmd`].
 pub const TOPIC_LOWCMD: &str = "rt/lowcmd";

@@ -6,14 +6,50 @@
 //! them. The implementation the project ships is RustDDS, in the
 //! `randpol-dds` crate.
 //!
-//! Samples cross the seam as whole encoded messages ([`Message::encode`]
-//! bytes, encapsulation header included): the transport never needs to
-//! know a message's fields, and a sample that does not decode is the
+//! Samples cross the seam encoded ([`Sample`]): the transport never needs
+//! to know a message's fields, and a sample that does not decode is the
 //! receiver's to count and drop.
 
+use crate::cdr::HEADER_LEN;
+use crate::error::{DecodeError, EncodeError};
 use crate::msg::Message;
 use std::fmt;
 use std::time::Duration;
+
+/// Anything a transport can carry: a registered type name and an XCDR1
+/// little-endian encoding. Every fixed-size [`Message`] is one; so are the
+/// variable-length RPC types of [`crate::api`]. The method names differ from
+/// [`Message`]'s so that both traits can be in scope.
+pub trait Sample: Sized {
+    /// The registered DDS type name, used verbatim by peers (named apart
+    /// from [`Message::TYPE_NAME`], which it equals for messages, so the two
+    /// traits can be in scope together).
+    const DDS_TYPE_NAME: &'static str;
+    /// Bytes [`write_sample`](Self::write_sample) needs for this value,
+    /// encapsulation header included.
+    fn sample_len(&self) -> usize;
+    /// Writes header and body into `out[..sample_len()]`, returns the length.
+    fn write_sample(&self, out: &mut [u8]) -> Result<usize, EncodeError>;
+    /// Decodes a body whose header the transport has checked to be CDR_LE.
+    /// On error `self` is unchanged.
+    fn read_body(&mut self, body: &[u8]) -> Result<(), DecodeError>;
+}
+
+impl<M: Message> Sample for M {
+    const DDS_TYPE_NAME: &'static str = <M as Message>::TYPE_NAME;
+    fn sample_len(&self) -> usize {
+        M::ENCODED_LEN
+    }
+    fn write_sample(&self, out: &mut [u8]) -> Result<usize, EncodeError> {
+        self.encode(out)
+    }
+    fn read_body(&mut self, body: &[u8]) -> Result<(), DecodeError> {
+        self.decode_body_into(body)
+    }
+}
+
+/// Length of the encapsulation header that precedes every sample body.
+pub const SAMPLE_HEADER_LEN: usize = HEADER_LEN;
 
 /// A transport failure: what was being done and why it failed.
 #[derive(Debug)]
@@ -40,17 +76,17 @@ impl fmt::Display for TransportError {
 impl std::error::Error for TransportError {}
 
 /// One participant on one domain: it opens typed writers and readers on
-/// named topics (`rt/lowcmd`, ...), registered under [`Message::TYPE_NAME`].
+/// named topics (`rt/lowcmd`, ...), registered under [`Sample::DDS_TYPE_NAME`].
 pub trait Transport {
-    type Writer<M: Message>: SampleWriter<M>;
-    type Reader<M: Message>: SampleReader<M>;
+    type Writer<M: Sample>: SampleWriter<M>;
+    type Reader<M: Sample>: SampleReader<M>;
 
-    fn writer<M: Message>(&self, topic: &str) -> Result<Self::Writer<M>, TransportError>;
-    fn reader<M: Message>(&self, topic: &str) -> Result<Self::Reader<M>, TransportError>;
+    fn writer<M: Sample>(&self, topic: &str) -> Result<Self::Writer<M>, TransportError>;
+    fn reader<M: Sample>(&self, topic: &str) -> Result<Self::Reader<M>, TransportError>;
 }
 
 /// Publishes samples of `M` on one topic.
-pub trait SampleWriter<M: Message> {
+pub trait SampleWriter<M: Sample> {
     /// Encodes and sends `msg` as it is (the caller fills any CRC first).
     fn write(&mut self, msg: &M) -> Result<(), TransportError>;
 }
@@ -66,7 +102,7 @@ pub struct Taken {
 }
 
 /// Receives samples of `M` from one topic. Never blocks unless asked to.
-pub trait SampleReader<M: Message> {
+pub trait SampleReader<M: Sample> {
     /// Takes everything that has arrived since the last call and decodes
     /// the newest sample into `into` (left unchanged when none decoded).
     fn take_latest(&mut self, into: &mut M) -> Result<Taken, TransportError>;

@@ -10,9 +10,10 @@
 //! wrong order changes bytes. LowCmd and LowState carry the CRC the Python
 //! side computed over its own C layout.
 
+use randpol_go2_sdk::api::{Request, Response};
 use randpol_go2_sdk::{
-    BmsCmd, BmsState, ImuState, LowCmd, LowState, Message, MotorCmd, MotorState, SportModeState,
-    TimeSpec, WirelessController,
+    BmsCmd, BmsState, ImuState, LowCmd, LowState, Message, MotorCmd, MotorState, Sample,
+    SportModeState, TimeSpec, WirelessController,
 };
 use std::path::Path;
 
@@ -277,4 +278,46 @@ fn stop_command_matches_cyclone() {
     stop.fill_crc();
     assert_eq!(stop.crc, 0x06e5_77cd);
     check(&stop, "LowCmd_.stop.cdr");
+}
+
+/// Encodes `s` through the transport's [`Sample`] path, header included.
+fn sample_bytes<S: Sample>(s: &S) -> Vec<u8> {
+    let mut out = vec![0u8; s.sample_len()];
+    let n = s.write_sample(&mut out).unwrap();
+    out.truncate(n);
+    out
+}
+
+#[test]
+fn rpc_request_matches_cyclone() {
+    let req = Request {
+        id: 0x0102_0304_0506_0708,
+        api_id: 1003,
+        lease_id: -7,
+        priority: 5,
+        noreply: true,
+        parameter: r#"{"k":1}"#.into(),
+        binary: vec![1, 2, 3],
+    };
+    let want = golden("Request_.cdr");
+    assert_eq!(sample_bytes(&req), want);
+    let mut back = Request::default();
+    back.read_body(&want[4..]).unwrap();
+    assert_eq!(back, req);
+}
+
+#[test]
+fn rpc_response_matches_cyclone() {
+    let resp = Response {
+        id: -2,
+        api_id: 1001,
+        code: 3,
+        data: r#"{"form":"0","name":"normal"}"#.into(),
+        binary: vec![-1, 2],
+    };
+    let want = golden("Response_.cdr");
+    assert_eq!(sample_bytes(&resp), want);
+    let mut back = Response::default();
+    back.read_body(&want[4..]).unwrap();
+    assert_eq!(back, resp);
 }
