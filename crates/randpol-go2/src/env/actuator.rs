@@ -69,7 +69,15 @@ impl PdActuator {
     /// clipped to the limits.
     #[inline]
     pub fn torque(&self, joint: usize, target: f64, q: f64, qd: f64) -> f64 {
-        let tau = self.pd(target, q, qd);
+        self.clip(joint, self.pd(target, q, qd), qd)
+    }
+
+    /// Torque `tau` of joint `joint` (policy order) at joint speed `qd`,
+    /// clipped to the limits; the gains play no part. Public so that a
+    /// motor law other than this PD (the simulated robot's) is limited
+    /// exactly as training limits it.
+    #[inline]
+    pub fn clip(&self, joint: usize, tau: f64, qd: f64) -> f64 {
         let mut lim = TORQUE_LIMITS[joint];
         if self.torque_speed_curve {
             lim = lim.min(torque_speed_limit(tau, qd));
