@@ -81,18 +81,22 @@
 //!   the script.
 //! - Only flat ground so far.
 
+pub mod bridge;
 mod command_queue;
 pub mod gamepad_script;
 pub mod model;
 pub mod options;
 pub mod pacer;
+pub mod protocol;
 pub mod robot;
 
+pub use bridge::{BaseSample, BridgeConfig, BridgeReport, run_bridge};
 pub use command_queue::LegCommand;
 pub use gamepad_script::{DEFAULT_HOLD_S, GamepadEvent, GamepadScript};
 pub use model::{SIM_DT, sim_xml};
 pub use options::{MAX_LATENCY_MS, Payload, SensorNoise, SimOptions, StartPose, Terrain};
 pub use pacer::{PaceTick, Pacer};
+pub use protocol::{Protocol, ProtocolTable, SegmentScore};
 pub use robot::{SimData, SimRobot, SimStats, rpy};
 
 #[cfg(test)]

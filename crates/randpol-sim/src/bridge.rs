@@ -1,0 +1,152 @@
+//! The simulator on a network: [`run_bridge`] drives a [`SimRobot`] at
+//! 1 kHz on wall-clock time and moves its messages through a
+//! [`Transport`], as the robot does: `LowCmd` in from `rt/lowcmd`,
+//! `LowState` out on `rt/lowstate` every millisecond, `SportModeState` on
+//! `rt/sportmodestate` every other one.
+//!
+//! The gamepad script's clock starts at the first command the bridge
+//! receives, not at start-up: a controller that takes a few seconds to
+//! start and discover the simulator then still sees every button press.
+//! Until then the pad is neutral.
+//!
+//! The bridge also records what a hardware test would measure (base
+//! velocity in the body frame, yaw rate, height, falls) at 50 Hz on the
+//! script's clock, for `sim2sim`'s table.
+
+use crate::gamepad_script::GamepadScript;
+use crate::pacer::Pacer;
+use crate::robot::{SimRobot, SimStats};
+use randpol_go2_sdk::{
+    LowCmd, LowState, SampleReader, SampleWriter, SportModeState, TOPIC_LOWCMD, TOPIC_LOWSTATE,
+    TOPIC_SPORTMODESTATE, Transport, TransportError,
+};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+/// One 50 Hz sample of the base, on the script's clock.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BaseSample {
+    /// Seconds since the first command (the script's clock).
+    pub t: f64,
+    /// Body-frame linear velocity (m/s): forward, left, up.
+    pub vel_body: [f64; 3],
+    /// Yaw rate (rad/s).
+    pub yaw_rate: f64,
+    /// Base height above the ground (m).
+    pub height: f64,
+    /// The base (trunk or head) touches the ground, or it is tipped over.
+    pub fallen: bool,
+}
+
+/// How long and what to record.
+#[derive(Debug, Clone, Default)]
+pub struct BridgeConfig {
+    /// Stop this long after the first command; `None` runs until `stop`.
+    pub duration_after_first_command: Option<Duration>,
+    /// Stop if no command has come for this long since start-up (`None`:
+    /// wait forever).
+    pub first_command_timeout: Option<Duration>,
+    /// The gamepad, on the clock that starts at the first command.
+    pub gamepad: Option<GamepadScript>,
+}
+
+/// What a bridge run did.
+#[derive(Debug, Clone, Default)]
+pub struct BridgeReport {
+    pub ticks: u64,
+    /// 1 ms deadlines missed by more than a period (the loop ran late).
+    pub overruns: u64,
+    pub max_late: Duration,
+    pub stats: SimStats,
+    /// Received samples on `rt/lowcmd` that did not decode.
+    pub undecodable: u64,
+    /// Wall-clock time from start-up to the first command, if one came.
+    pub first_command_after: Option<Duration>,
+    /// 50 Hz base samples from the first command on.
+    pub samples: Vec<BaseSample>,
+}
+
+/// Records every 20 ticks (50 Hz).
+const RECORD_EVERY: u64 = 20;
+
+/// Runs `sim` on `transport` until the configured duration has passed
+/// since the first command, or `stop` is set.
+pub fn run_bridge<T: Transport>(
+    sim: &mut SimRobot,
+    transport: &T,
+    cfg: &BridgeConfig,
+    stop: &AtomicBool,
+) -> Result<BridgeReport, TransportError> {
+    let mut commands = transport.reader::<LowCmd>(TOPIC_LOWCMD)?;
+    let mut states = transport.writer::<LowState>(TOPIC_LOWSTATE)?;
+    let mut sport = transport.writer::<SportModeState>(TOPIC_SPORTMODESTATE)?;
+    let mut cmd = LowCmd::default();
+    let mut state = LowState::default();
+    let mut sport_state = SportModeState::default();
+    let mut report = BridgeReport::default();
+    // One sample per 20 ms for the whole run, allocated up front so the
+    // loop itself does not allocate.
+    if let Some(d) = cfg.duration_after_first_command {
+        report
+            .samples
+            .reserve(d.as_millis() as usize / RECORD_EVERY as usize + 2);
+    }
+    let started = Instant::now();
+    let mut first_tick: Option<u64> = None;
+    let mut pacer = Pacer::khz();
+    while !stop.load(Ordering::Relaxed) {
+        pacer.wait();
+        let taken = commands.take_latest(&mut cmd)?;
+        report.undecodable += taken.undecodable as u64;
+        if taken.samples > 0 {
+            if first_tick.is_none() {
+                first_tick = Some(sim.tick());
+                report.first_command_after = Some(started.elapsed());
+            }
+            sim.apply_command(&cmd);
+        }
+        let script_ms = first_tick.map(|t0| sim.tick() - t0);
+        if let (Some(script), Some(ms)) = (&cfg.gamepad, script_ms) {
+            sim.set_gamepad(script.gamepad_at_ms(ms));
+        }
+        sim.step();
+        sim.write_state(&mut state);
+        states.write(&state)?;
+        if sim.tick() % 2 == 0 {
+            sim.write_sport_state(&mut sport_state);
+            sport.write(&sport_state)?;
+        }
+        match script_ms {
+            Some(ms) => {
+                if ms % RECORD_EVERY == 0 {
+                    report.samples.push(BaseSample {
+                        t: ms as f64 / 1000.0,
+                        vel_body: sim.base_lin_vel_body(),
+                        yaw_rate: sim.yaw_rate(),
+                        height: sim.base_position()[2],
+                        fallen: sim.fallen(),
+                    });
+                }
+                if cfg
+                    .duration_after_first_command
+                    .is_some_and(|d| ms >= d.as_millis() as u64)
+                {
+                    break;
+                }
+            }
+            None => {
+                if cfg
+                    .first_command_timeout
+                    .is_some_and(|d| started.elapsed() >= d)
+                {
+                    break;
+                }
+            }
+        }
+    }
+    report.ticks = pacer.ticks();
+    report.overruns = pacer.overruns();
+    report.max_late = pacer.max_late();
+    report.stats = sim.stats();
+    Ok(report)
+}
