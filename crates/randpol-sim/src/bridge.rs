@@ -112,13 +112,13 @@ pub fn run_bridge<T: Transport>(
         sim.step();
         sim.write_state(&mut state);
         states.write(&state)?;
-        if sim.tick() % 2 == 0 {
+        if sim.tick().is_multiple_of(2) {
             sim.write_sport_state(&mut sport_state);
             sport.write(&sport_state)?;
         }
         match script_ms {
             Some(ms) => {
-                if ms % RECORD_EVERY == 0 {
+                if ms.is_multiple_of(RECORD_EVERY) {
                     report.samples.push(BaseSample {
                         t: ms as f64 / 1000.0,
                         vel_body: sim.base_lin_vel_body(),
