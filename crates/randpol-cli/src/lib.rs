@@ -10,6 +10,8 @@ pub mod export;
 pub mod interrupt;
 pub mod metrics;
 pub mod report;
+pub mod sim;
+pub mod sim2sim;
 pub mod sweep;
 pub mod tasks;
 pub mod tensorboard;

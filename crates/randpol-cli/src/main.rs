@@ -2,11 +2,12 @@
 //! phase, report tables and figures over runs.
 //!
 //! The binary only wires the crates together: the learning core
-//! (`randpol-core`) and the tasks (`randpol-pendulum`, ...).
+//! (`randpol-core`), the tasks (`randpol-pendulum`, ...), and the robot
+//! side (`randpol-robot`, `randpol-sim`).
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
-use randpol::{bench, eval, export, group_thousands, report, sweep, train};
+use randpol::{bench, eval, export, group_thousands, report, sim, sim2sim, sweep, train};
 
 #[derive(Parser)]
 #[command(
@@ -35,6 +36,14 @@ enum Command {
     /// Train N seeds of a preset one after another (skipping finished ones,
     /// resuming an interrupted one), evaluate each, and report.
     Sweep(sweep::SweepArgs),
+    /// Run an exported policy on a Go2 (or on `randpol sim`) over its DDS
+    /// protocol: stand, walk and stop from the gamepad or the keyboard.
+    Deploy(randpol_robot::DeployArgs),
+    /// A simulated Go2 (MuJoCo, 1 kHz) that speaks the robot's DDS protocol.
+    Sim(sim::SimArgs),
+    /// Prove an export in simulation first: `sim` and `deploy` as two
+    /// processes on loopback DDS, the hardware test protocol, its table.
+    Sim2sim(sim2sim::Sim2SimArgs),
     /// Benchmarks.
     Bench {
         #[command(subcommand)]
@@ -63,6 +72,9 @@ fn main() {
         Command::Params(source) => params(&source).map(|()| 0),
         Command::Report(args) => report::run(args).map(|()| 0),
         Command::Sweep(args) => sweep::run(args),
+        Command::Deploy(args) => randpol_robot::deploy(&args).map(|_| 0),
+        Command::Sim(args) => sim::run(args).map(|_| 0),
+        Command::Sim2sim(args) => sim2sim::run(args).map(|()| 0),
         Command::Bench { what } => bench::run(what).map(|()| 0),
     };
     match result {

@@ -344,7 +344,9 @@ pub fn release_sport_mode<T: Transport>(
             say("motion_switcher: no mode active, the motors are free");
             return Ok(released);
         }
-        say(&format!("motion_switcher: mode '{name}' active; standing down"));
+        say(&format!(
+            "motion_switcher: mode '{name}' active; standing down"
+        ));
         let down = sport.call(API_STAND_DOWN, timing.call_timeout)?;
         if down.code != 0 {
             say(&format!("sport StandDown answered code {}", down.code));

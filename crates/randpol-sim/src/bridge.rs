@@ -11,7 +11,11 @@
 //!
 //! The bridge also records what a hardware test would measure (base
 //! velocity in the body frame, yaw rate, height, falls) at 50 Hz on the
-//! script's clock, for `sim2sim`'s table.
+//! script's clock, for `sim2sim`'s table, and, when the controller stamps
+//! its commands with the `tick` of the state they were computed from (in
+//! `LowCmd::reserve`, `randpol deploy --stamp-commands`), the time from
+//! publishing that state to receiving the command: the loop's latency
+//! across both processes and the DDS hops.
 
 use crate::gamepad_script::GamepadScript;
 use crate::pacer::Pacer;
@@ -64,7 +68,12 @@ pub struct BridgeReport {
     pub first_command_after: Option<Duration>,
     /// 50 Hz base samples from the first command on.
     pub samples: Vec<BaseSample>,
+    /// State published to stamped command received (µs), per command.
+    pub latency_us: Vec<u32>,
 }
+
+/// Publish instants kept for the latency measurement (ms of ticks).
+const STAMP_RING: usize = 4096;
 
 /// Records every 20 ticks (50 Hz).
 const RECORD_EVERY: u64 = 20;
@@ -90,7 +99,9 @@ pub fn run_bridge<T: Transport>(
         report
             .samples
             .reserve(d.as_millis() as usize / RECORD_EVERY as usize + 2);
+        report.latency_us.reserve(d.as_millis() as usize + 16);
     }
+    let mut published = vec![Instant::now(); STAMP_RING];
     let started = Instant::now();
     let mut first_tick: Option<u64> = None;
     let mut pacer = Pacer::khz();
@@ -99,6 +110,13 @@ pub fn run_bridge<T: Transport>(
         let taken = commands.take_latest(&mut cmd)?;
         report.undecodable += taken.undecodable as u64;
         if taken.samples > 0 {
+            let stamp = cmd.reserve as u64;
+            if stamp > 0 && stamp <= sim.tick() && sim.tick() - stamp < STAMP_RING as u64 {
+                let at = published[stamp as usize % STAMP_RING];
+                if report.latency_us.len() < report.latency_us.capacity() {
+                    report.latency_us.push(at.elapsed().as_micros() as u32);
+                }
+            }
             if first_tick.is_none() {
                 first_tick = Some(sim.tick());
                 report.first_command_after = Some(started.elapsed());
@@ -112,6 +130,7 @@ pub fn run_bridge<T: Transport>(
         sim.step();
         sim.write_state(&mut state);
         states.write(&state)?;
+        published[state.tick as usize % STAMP_RING] = Instant::now();
         if sim.tick().is_multiple_of(2) {
             sim.write_sport_state(&mut sport_state);
             sport.write(&sport_state)?;

@@ -12,10 +12,10 @@
 use crate::bridge::BaseSample;
 use crate::gamepad_script::{GamepadEvent, GamepadScript};
 use randpol_go2_sdk::Buttons;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// One command held for a while.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Segment {
     /// Forward velocity command (m/s).
     pub vx: f64,
@@ -28,7 +28,7 @@ pub struct Segment {
 }
 
 /// The script of a test and the commands it scores.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Protocol {
     /// When L2+A is pressed (FixStand) and when Start is (Walk).
     pub stand_at: f64,
@@ -196,7 +196,11 @@ impl Protocol {
             .sum::<f64>()
             / pooled)
             .sqrt();
-        let falls = samples.iter().any(|x| x.fallen && x.t <= self.end_at);
+        // Lying on the floor before the stand-up counts as "fallen" to the
+        // simulator; a fall is one after the policy has taken over.
+        let falls = samples
+            .iter()
+            .any(|x| x.fallen && x.t >= self.walk_at && x.t <= self.end_at);
         ProtocolTable {
             rows,
             forward_mae,
@@ -206,7 +210,7 @@ impl Protocol {
     }
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SegmentScore {
     pub vx_cmd: f64,
     pub wz_cmd: f64,
@@ -221,13 +225,13 @@ pub struct SegmentScore {
     pub fell: bool,
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ProtocolTable {
     pub rows: Vec<SegmentScore>,
     /// Over the straight (wz = 0) segments.
     pub forward_mae: f64,
     pub forward_rmse: f64,
-    /// A fall anywhere before the final L2+B.
+    /// A fall between Start (walk) and the final L2+B.
     pub fell: bool,
 }
 

@@ -1,0 +1,234 @@
+//! `randpol sim`: the project's MuJoCo Go2 behind the robot's own DDS
+//! protocol (randpol-sim's bridge on randpol-dds), for trying a deploy
+//! before a robot, the way unitree_mujoco is used.
+
+use anyhow::{Context, Result, anyhow};
+use clap::{Args, ValueEnum};
+use randpol_dds::RustDds;
+use randpol_sim::{BridgeConfig, GamepadScript, Protocol, SimOptions, SimRobot, run_bridge};
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ProtocolKind {
+    /// The paper's hardware test: 0.25-1.0 m/s forward, then turns at 0.5 m/s.
+    Hardware,
+    /// 0.5 m/s for 10 s.
+    Smoke,
+}
+
+impl ProtocolKind {
+    pub fn protocol(self) -> Protocol {
+        match self {
+            ProtocolKind::Hardware => Protocol::hardware(),
+            ProtocolKind::Smoke => Protocol::smoke(),
+        }
+    }
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct SimArgs {
+    /// DDS domain (unitree_mujoco's default is 1; the robot's is 0).
+    #[arg(long, default_value_t = randpol_go2_sdk::DOMAIN_UNITREE_MUJOCO as u16)]
+    pub domain: u16,
+    /// Network interface.
+    #[arg(long, default_value = "lo")]
+    pub network: String,
+    /// Simulator options (TOML: start, latency_ms, noise, seed, friction,
+    /// payload, torque_speed_curve); the flags below override it.
+    #[arg(long)]
+    pub options: Option<PathBuf>,
+    /// Command latency (ms).
+    #[arg(long)]
+    pub latency_ms: Option<u32>,
+    /// Ground friction.
+    #[arg(long)]
+    pub friction: Option<f64>,
+    /// Payload on the base (kg).
+    #[arg(long)]
+    pub payload: Option<f64>,
+    /// Start standing in the home pose instead of lying down.
+    #[arg(long)]
+    pub standing: bool,
+    /// Limit motor torques with the Go2's torque-speed curve too, as the
+    /// reference presets train with (the real motors have one).
+    #[arg(long)]
+    pub torque_speed_curve: bool,
+    /// A gamepad script (TOML `[[event]]` list), on a clock that starts at
+    /// the first LowCmd.
+    #[arg(long, conflicts_with = "protocol")]
+    pub gamepad: Option<PathBuf>,
+    /// Drive the robot through a test protocol with the scripted gamepad and
+    /// score it (needs a controller: `randpol deploy`).
+    #[arg(long, value_enum)]
+    pub protocol: Option<ProtocolKind>,
+    /// Stop this many seconds after the first LowCmd (default: the
+    /// protocol's length, or run until Ctrl-C).
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Give up if no LowCmd arrives within this many seconds.
+    #[arg(long, default_value_t = 120.0)]
+    pub wait: f64,
+    /// Write the run's record (base samples, protocol scores, timing) as JSON.
+    #[arg(long)]
+    pub record: Option<PathBuf>,
+}
+
+/// What `--record` writes.
+#[derive(Serialize)]
+pub struct SimRecord {
+    pub options: SimOptions,
+    pub protocol: Option<ProtocolKind>,
+    pub table: Option<randpol_sim::ProtocolTable>,
+    pub ticks: u64,
+    pub overruns: u64,
+    pub max_late_us: u64,
+    pub commands_received: u64,
+    pub commands_dropped_crc: u64,
+    pub first_command_after_s: Option<f64>,
+    /// State-to-command latency percentiles (µs): p50, p99, max.
+    pub latency_us: Option<[u32; 3]>,
+    /// t, vx, vy, vz (body), yaw rate, height, fallen.
+    pub samples: Vec<(f64, f64, f64, f64, f64, f64, bool)>,
+}
+
+pub fn load_options(args: &SimArgs) -> Result<SimOptions> {
+    let mut opts = match &args.options {
+        Some(p) => SimOptions::from_toml_str(
+            &std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?,
+        )
+        .map_err(|e| anyhow!("{}: {e}", p.display()))?,
+        None => SimOptions::default(),
+    };
+    if !args.standing && args.options.is_none() {
+        opts.start = randpol_sim::StartPose::Lying;
+    }
+    if let Some(l) = args.latency_ms {
+        opts.latency_ms = l;
+    }
+    if let Some(f) = args.friction {
+        opts.friction = Some(f);
+    }
+    if let Some(m) = args.payload {
+        opts.payload.mass = m;
+    }
+    if args.torque_speed_curve {
+        opts.torque_speed_curve = true;
+    }
+    opts.validate()
+        .map_err(|e| anyhow!("simulator options: {e}"))?;
+    Ok(opts)
+}
+
+fn percentiles(v: &[u32]) -> Option<[u32; 3]> {
+    if v.is_empty() {
+        return None;
+    }
+    let mut s = v.to_vec();
+    s.sort_unstable();
+    let q = |p: f64| s[((p * s.len() as f64).ceil() as usize).clamp(1, s.len()) - 1];
+    Some([q(0.5), q(0.99), *s.last().unwrap()])
+}
+
+pub fn run(args: SimArgs) -> Result<SimRecord> {
+    let opts = load_options(&args)?;
+    let protocol = args.protocol.map(ProtocolKind::protocol);
+    let gamepad = match (&protocol, &args.gamepad) {
+        (Some(p), _) => Some(p.script()),
+        (None, Some(path)) => Some(
+            GamepadScript::from_toml_str(
+                &std::fs::read_to_string(path)
+                    .with_context(|| format!("reading {}", path.display()))?,
+            )
+            .map_err(|e| anyhow!("{}: {e}", path.display()))?,
+        ),
+        (None, None) => None,
+    };
+    let duration = args
+        .duration
+        .or(protocol.as_ref().map(Protocol::duration))
+        .map(Duration::from_secs_f64);
+    let mut sim = SimRobot::new(opts.clone()).map_err(|e| anyhow!("simulator: {e}"))?;
+    let dds = RustDds::new(args.domain, Some(&args.network)).map_err(|e| anyhow!("{e}"))?;
+    println!(
+        "sim: Go2 on DDS domain {} ({}), 1 kHz; waiting for LowCmd on rt/lowcmd",
+        args.domain, args.network
+    );
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        ctrlc::set_handler(move || stop.store(true, Ordering::Relaxed))
+            .context("installing the Ctrl-C handler")?;
+    }
+    let cfg = BridgeConfig {
+        duration_after_first_command: duration,
+        first_command_timeout: Some(Duration::from_secs_f64(args.wait)),
+        gamepad,
+    };
+    let report = run_bridge(&mut sim, &dds, &cfg, &stop).map_err(|e| anyhow!("{e}"))?;
+    if report.first_command_after.is_none() && !stop.load(Ordering::Relaxed) {
+        anyhow::bail!(
+            "no LowCmd on rt/lowcmd within {} s (is `randpol deploy --domain {} --network {}` running?)",
+            args.wait,
+            args.domain,
+            args.network
+        );
+    }
+    let table = protocol.as_ref().map(|p| p.evaluate(&report.samples));
+    let record = SimRecord {
+        options: opts,
+        protocol: args.protocol,
+        table,
+        ticks: report.ticks,
+        overruns: report.overruns,
+        max_late_us: report.max_late.as_micros() as u64,
+        commands_received: report.stats.received,
+        commands_dropped_crc: report.stats.dropped_crc,
+        first_command_after_s: report.first_command_after.map(|d| d.as_secs_f64()),
+        latency_us: percentiles(&report.latency_us),
+        samples: report
+            .samples
+            .iter()
+            .map(|s| {
+                (
+                    s.t,
+                    s.vel_body[0],
+                    s.vel_body[1],
+                    s.vel_body[2],
+                    s.yaw_rate,
+                    s.height,
+                    s.fallen,
+                )
+            })
+            .collect(),
+    };
+    println!(
+        "sim: {} ticks ({} overruns, max {} us late), {} commands ({} bad CRC)",
+        record.ticks,
+        record.overruns,
+        record.max_late_us,
+        record.commands_received,
+        record.commands_dropped_crc
+    );
+    if let Some(t) = &record.table {
+        print!("{}", t.markdown("sim protocol"));
+    }
+    if let Some(path) = &args.record {
+        write_json(path, &record)?;
+    }
+    Ok(record)
+}
+
+/// Writes `value` as JSON through a temporary file and a rename, so a
+/// killed run leaves either the old file or the new one.
+pub fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<()> {
+    let tmp = path.with_extension("json.tmp");
+    std::fs::write(&tmp, serde_json::to_vec_pretty(value)?)
+        .with_context(|| format!("writing {}", tmp.display()))?;
+    std::fs::rename(&tmp, path).with_context(|| format!("writing {}", path.display()))?;
+    Ok(())
+}
