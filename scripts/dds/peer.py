@@ -26,6 +26,9 @@ parser.add_argument("--interface", default="lo")
 parser.add_argument("--commands", type=int, default=50)
 parser.add_argument("--seconds", type=float, default=20.0)
 parser.add_argument("--period-ms", type=float, default=10.0)
+parser.add_argument("--publish-lowcmd", action="store_true",
+                    help="also publish the SDK's stop LowCmd on rt/lowcmd every period, "
+                         "as another controller would")
 args = parser.parse_args()
 
 # Cyclone reads its configuration from the environment at the first
@@ -50,7 +53,15 @@ def say(**event):
 
 dp = DomainParticipant(args.domain)
 writer = DataWriter(dp, Topic(dp, "rt/lowstate", u.LowState_))
-reader = DataReader(dp, Topic(dp, "rt/lowcmd", u.LowCmd_))
+lowcmd_topic = Topic(dp, "rt/lowcmd", u.LowCmd_)
+reader = DataReader(dp, lowcmd_topic)
+other = DataWriter(dp, lowcmd_topic) if args.publish_lowcmd else None
+stop_cmd = u.zero(u.LowCmd_)
+stop_cmd.head = [0xFE, 0xEF]
+stop_cmd.level_flag = 0xFF
+for m in stop_cmd.motor_cmd:
+    m.mode, m.q, m.dq = 0x01, 2.146e9, 16000.0
+stop_cmd.crc = u.unitree_crc(stop_cmd)
 say(event="ready", domain=args.domain, interface=args.interface)
 
 state = u.pattern(u.LowState_)
@@ -74,6 +85,8 @@ while received < args.commands and time.monotonic() - start < args.seconds:
         state.tick = (state.tick + 1) % 2**32
         state.crc = u.unitree_crc(state)
         writer.write(state)
+        if other is not None:
+            other.write(stop_cmd)
         next_state = now + args.period_ms / 1000
     time.sleep(0.0005)
 

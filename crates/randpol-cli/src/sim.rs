@@ -87,6 +87,10 @@ pub struct SimRecord {
     pub ticks: u64,
     pub overruns: u64,
     pub max_late_us: u64,
+    /// Extra physics steps that kept simulated time on the wall clock, and
+    /// the lag left at the end (ms).
+    pub catch_up_steps: u64,
+    pub lag_ms: u64,
     pub commands_received: u64,
     pub commands_dropped_crc: u64,
     pub first_command_after_s: Option<f64>,
@@ -186,6 +190,8 @@ pub fn run(args: SimArgs) -> Result<SimRecord> {
         ticks: report.ticks,
         overruns: report.overruns,
         max_late_us: report.max_late.as_micros() as u64,
+        catch_up_steps: report.catch_up_steps,
+        lag_ms: report.lag_ms,
         commands_received: report.stats.received,
         commands_dropped_crc: report.stats.dropped_crc,
         first_command_after_s: report.first_command_after.map(|d| d.as_secs_f64()),
@@ -207,10 +213,12 @@ pub fn run(args: SimArgs) -> Result<SimRecord> {
             .collect(),
     };
     println!(
-        "sim: {} ticks ({} overruns, max {} us late), {} commands ({} bad CRC)",
+        "sim: {} ticks ({} overruns, max {} us late, {} catch-up steps, {} ms behind at the end), {} commands ({} bad CRC)",
         record.ticks,
         record.overruns,
         record.max_late_us,
+        record.catch_up_steps,
+        record.lag_ms,
         record.commands_received,
         record.commands_dropped_crc
     );

@@ -68,6 +68,8 @@ struct RunResult {
     /// (µs): p50, p99, max.
     latency_us: Option<[u32; 3]>,
     sim_overruns: u64,
+    sim_catch_up_steps: u64,
+    sim_lag_ms: u64,
     deploy: Option<randpol_robot::DeploySummary>,
 }
 
@@ -132,7 +134,9 @@ fn run_one(
             .arg(export)
             .args(["--network", "lo", "--no-keyboard", "--stamp-commands"])
             .args(["--domain", &domain.to_string()])
-            .args(["--duration", &(length + 1.0).to_string()])
+            // The simulator ends the run; the controller then hears nothing
+            // and quits through damping.
+            .args(["--quit-after-silence", "0.5"])
             .arg("--log")
             .arg(&log)
             .arg("--summary")
@@ -156,6 +160,8 @@ fn run_one(
         table,
         latency_us: serde_json::from_value(rec["latency_us"].clone()).ok(),
         sim_overruns: rec["overruns"].as_u64().unwrap_or(0),
+        sim_catch_up_steps: rec["catch_up_steps"].as_u64().unwrap_or(0),
+        sim_lag_ms: rec["lag_ms"].as_u64().unwrap_or(0),
         deploy: deploy_summary,
     })
 }
@@ -198,7 +204,10 @@ pub fn run(args: Sim2SimArgs) -> Result<()> {
             print!("{text}");
             md += &text;
         }
-        let mut timing = String::new();
+        let mut timing = format!(
+            "sim: {} late ticks, {} catch-up steps, {} ms behind the wall clock at the end; ",
+            r.sim_overruns, r.sim_catch_up_steps, r.sim_lag_ms
+        );
         if let Some(l) = r.latency_us {
             timing += &format!(
                 "state-to-command latency p50 {} us, p99 {} us, max {} us",
@@ -207,7 +216,7 @@ pub fn run(args: Sim2SimArgs) -> Result<()> {
         }
         if let Some(d) = &r.deploy {
             timing += &format!(
-                "; control period p50 {} us, p99 {} us; policy tick p50 {} us, p99 {} us",
+                "; deploy control period p50 {} us, p99 {} us; policy tick p50 {} us, p99 {} us",
                 d.period_p50_us, d.period_p99_us, d.policy_tick_p50_us, d.policy_tick_p99_us
             );
         }

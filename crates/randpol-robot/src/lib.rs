@@ -67,6 +67,10 @@ pub struct DeployArgs {
     /// the tick of the state it was computed from (in `reserve`).
     #[arg(long, hide = true)]
     pub stamp_commands: bool,
+    /// Quit (through damping) when no state has come for this many seconds
+    /// (for scripted runs against a simulator that stops).
+    #[arg(long)]
+    pub quit_after_silence: Option<f64>,
     /// Write the run's counters and timing as JSON here when it ends.
     #[arg(long)]
     pub summary: Option<PathBuf>,
@@ -176,8 +180,9 @@ pub fn deploy(args: &DeployArgs) -> Result<RuntimeReport> {
         keyboard,
         log: args.log.clone(),
         duration: args.duration.map(Duration::from_secs_f64),
-        lowcmd_listen: (!args.allow_shared_lowcmd).then_some(Duration::from_secs(1)),
+        lowcmd_listen: (!args.allow_shared_lowcmd).then_some(Duration::from_millis(500)),
         stamp_commands: args.stamp_commands,
+        quit_after_silence: args.quit_after_silence.map(Duration::from_secs_f64),
         ..RuntimeOptions::default()
     };
     let mut say = say_line(keyboard);

@@ -2,9 +2,10 @@
 //! [`Transport`], newest `LowState` in, `LowCmd` out, keys and the 50 Hz
 //! log on the side, and measures its own timing.
 //!
-//! Start-up follows Unitree RL Lab's deploy: listen on `rt/lowcmd` first
-//! and refuse to run when another process already commands the robot;
-//! then send nothing until the first valid state (the controller's rule).
+//! Start-up follows Unitree RL Lab's deploy: wait for the robot's first
+//! state, listen on `rt/lowcmd` and refuse to run when another process
+//! already commands the robot; then send nothing until the first valid
+//! state (the controller's rule: a state with a bad CRC does not count).
 //! Leaving (Ctrl-C, the duration, a quit key) goes through damping: the
 //! loop keeps sending the damping command for [`QUIT_DAMPING`] before it
 //! returns, so the motors never go from a stiff pose to silence.
@@ -43,6 +44,10 @@ pub struct RuntimeOptions {
     /// a simulator can measure the state-to-command latency. Never needed
     /// on a robot.
     pub stamp_commands: bool,
+    /// Quit (through damping) when no valid state has come for this long
+    /// after the first one: for scripted runs against a simulator that
+    /// ends. `None`: keep damping until Ctrl-C, as on a robot.
+    pub quit_after_silence: Option<Duration>,
 }
 
 impl Default for RuntimeOptions {
@@ -53,8 +58,9 @@ impl Default for RuntimeOptions {
             log: None,
             duration: None,
             first_state_timeout: Duration::from_secs(15),
-            lowcmd_listen: Some(Duration::from_secs(1)),
+            lowcmd_listen: Some(Duration::from_millis(500)),
             stamp_commands: false,
+            quit_after_silence: None,
         }
     }
 }
@@ -140,6 +146,24 @@ pub fn run<T: Transport, P: Policy>(
     stop: &AtomicBool,
     say: &mut dyn FnMut(&str),
 ) -> Result<RuntimeReport> {
+    // The first state first: it proves DDS discovery with the robot's
+    // participant has happened, so that the listen below hears another
+    // controller on the same network within Unitree RL Lab's fraction of a
+    // second (RustDDS can take seconds to discover a peer; listening before
+    // that would hear nothing and prove nothing).
+    let mut states = transport.reader::<LowState>(TOPIC_LOWSTATE)?;
+    let mut state = LowState::default();
+    if states
+        .wait_latest(&mut state, opts.first_state_timeout)?
+        .samples
+        == 0
+    {
+        bail!(
+            "no LowState on {TOPIC_LOWSTATE} within {:?}: is the robot (or `randpol sim`) on \
+             this network interface and DDS domain?",
+            opts.first_state_timeout
+        );
+    }
     if let Some(listen) = opts.lowcmd_listen {
         let mut others = transport.reader::<LowCmd>(TOPIC_LOWCMD)?;
         if lowcmd_taken(&mut others, listen)? {
@@ -150,8 +174,9 @@ pub fn run<T: Transport, P: Policy>(
             );
         }
     }
-    let mut states = transport.reader::<LowState>(TOPIC_LOWSTATE)?;
     let mut commands = transport.writer::<LowCmd>(TOPIC_LOWCMD)?;
+    // The state that ended the wait is the first tick's fresh state.
+    let mut pending_first = true;
     let mut keyboard = if opts.keyboard {
         Some(Keyboard::open().context("keyboard control (use --no-keyboard without a terminal)")?)
     } else {
@@ -174,7 +199,6 @@ pub fn run<T: Transport, P: Policy>(
         final_mode: Mode::Passive,
         counters: Default::default(),
     };
-    let mut state = LowState::default();
     let mut stamped = LowCmd::default();
     let mut inputs: Vec<InputEvent> = Vec::with_capacity(16);
     let mut line = String::with_capacity(160);
@@ -183,6 +207,7 @@ pub fn run<T: Transport, P: Policy>(
     let mut last_tick: Option<Instant> = None;
     let mut first_state: Option<Duration> = None;
     let mut quit_at: Option<Duration> = None;
+    let mut last_fresh = Duration::ZERO;
     loop {
         next += period;
         let now_i = Instant::now();
@@ -200,14 +225,22 @@ pub fn run<T: Transport, P: Policy>(
         last_tick = Some(tick_start);
         let now = tick_start - start;
 
-        let fresh = states.take_latest(&mut state)?.samples > 0;
+        let fresh = states.take_latest(&mut state)?.samples > 0 || pending_first;
+        pending_first = false;
         inputs.clear();
         if let Some(k) = keyboard.as_mut() {
             k.poll_into(&mut inputs)?;
         }
+        if fresh {
+            last_fresh = now;
+        }
         let duration_over =
             matches!((first_state, opts.duration), (Some(f), Some(d)) if now >= f + d);
-        if quit_at.is_none() && (stop.load(Ordering::Relaxed) || duration_over) {
+        let silent_over = first_state.is_some()
+            && opts
+                .quit_after_silence
+                .is_some_and(|s| now >= last_fresh + s);
+        if quit_at.is_none() && (stop.load(Ordering::Relaxed) || duration_over || silent_over) {
             inputs.push(InputEvent::Quit);
         }
         let policy_steps = controller.counters().policy_steps;

@@ -70,10 +70,17 @@ pub struct BridgeReport {
     pub samples: Vec<BaseSample>,
     /// State published to stamped command received (µs), per command.
     pub latency_us: Vec<u32>,
+    /// Extra physics steps taken to keep simulated time on the wall clock.
+    pub catch_up_steps: u64,
+    /// How far simulated time was behind the wall clock at the end (ms).
+    pub lag_ms: u64,
 }
 
 /// Publish instants kept for the latency measurement (ms of ticks).
 const STAMP_RING: usize = 4096;
+
+/// Most physics steps one tick may take to catch up with the wall clock.
+const MAX_CATCH_UP: usize = 20;
 
 /// Records every 20 ticks (50 Hz).
 const RECORD_EVERY: u64 = 20;
@@ -105,7 +112,8 @@ pub fn run_bridge<T: Transport>(
     let started = Instant::now();
     let mut first_tick: Option<u64> = None;
     let mut pacer = Pacer::khz();
-    while !stop.load(Ordering::Relaxed) {
+    let mut done = false;
+    while !done && !stop.load(Ordering::Relaxed) {
         pacer.wait();
         let taken = commands.take_latest(&mut cmd)?;
         report.undecodable += taken.undecodable as u64;
@@ -123,44 +131,62 @@ pub fn run_bridge<T: Transport>(
             }
             sim.apply_command(&cmd);
         }
-        let script_ms = first_tick.map(|t0| sim.tick() - t0);
-        if let (Some(script), Some(ms)) = (&cfg.gamepad, script_ms) {
-            sim.set_gamepad(script.gamepad_at_ms(ms));
+        // Simulated time follows the wall clock, as a robot's does: when the
+        // loop ran late (a busy machine), the physics catches up by several
+        // 1 ms steps before the next state goes out, so the controller's
+        // wall-clock timing (its policy period, its watchdog) meets the
+        // physics it was trained on. Beyond MAX_CATCH_UP steps per tick
+        // the simulation slows down instead, and the lag is reported.
+        let due = started.elapsed().as_millis() as u64 + 1;
+        for step in 0..MAX_CATCH_UP {
+            let script_ms = first_tick.map(|t0| sim.tick() - t0);
+            if let (Some(script), Some(ms)) = (&cfg.gamepad, script_ms) {
+                sim.set_gamepad(script.gamepad_at_ms(ms));
+            }
+            sim.step();
+            if step > 0 {
+                report.catch_up_steps += 1;
+            }
+            match script_ms {
+                Some(ms) => {
+                    if ms.is_multiple_of(RECORD_EVERY) {
+                        report.samples.push(BaseSample {
+                            t: ms as f64 / 1000.0,
+                            vel_body: sim.base_lin_vel_body(),
+                            yaw_rate: sim.yaw_rate(),
+                            height: sim.base_position()[2],
+                            fallen: sim.fallen(),
+                        });
+                    }
+                    if cfg
+                        .duration_after_first_command
+                        .is_some_and(|d| ms >= d.as_millis() as u64)
+                    {
+                        done = true;
+                        break;
+                    }
+                }
+                None => {
+                    if cfg
+                        .first_command_timeout
+                        .is_some_and(|d| started.elapsed() >= d)
+                    {
+                        done = true;
+                        break;
+                    }
+                }
+            }
+            if sim.tick() >= due {
+                break;
+            }
         }
-        sim.step();
+        report.lag_ms = due.saturating_sub(sim.tick());
         sim.write_state(&mut state);
         states.write(&state)?;
         published[state.tick as usize % STAMP_RING] = Instant::now();
         if sim.tick().is_multiple_of(2) {
             sim.write_sport_state(&mut sport_state);
             sport.write(&sport_state)?;
-        }
-        match script_ms {
-            Some(ms) => {
-                if ms.is_multiple_of(RECORD_EVERY) {
-                    report.samples.push(BaseSample {
-                        t: ms as f64 / 1000.0,
-                        vel_body: sim.base_lin_vel_body(),
-                        yaw_rate: sim.yaw_rate(),
-                        height: sim.base_position()[2],
-                        fallen: sim.fallen(),
-                    });
-                }
-                if cfg
-                    .duration_after_first_command
-                    .is_some_and(|d| ms >= d.as_millis() as u64)
-                {
-                    break;
-                }
-            }
-            None => {
-                if cfg
-                    .first_command_timeout
-                    .is_some_and(|d| started.elapsed() >= d)
-                {
-                    break;
-                }
-            }
         }
     }
     report.ticks = pacer.ticks();
