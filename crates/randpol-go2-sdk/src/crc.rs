@@ -12,9 +12,49 @@ use crate::msg::{LowCmd, LowState, Message};
 
 const POLY: u32 = 0x04C1_1DB7;
 
+/// The CRC of each byte value, most significant bit first (the usual
+/// table of CRC-32/MPEG-2), built at compile time.
+const TABLE: [u32; 256] = {
+    let mut table = [0u32; 256];
+    let mut b = 0;
+    while b < 256 {
+        let mut crc = (b as u32) << 24;
+        let mut k = 0;
+        while k < 8 {
+            crc = if crc & 0x8000_0000 != 0 {
+                (crc << 1) ^ POLY
+            } else {
+                crc << 1
+            };
+            k += 1;
+        }
+        table[b] = crc;
+        b += 1;
+    }
+    table
+};
+
 /// Unitree's word-wise CRC-32 over `words`, as described in the module
-/// docs.
+/// docs. Computed a byte at a time over each word's big-endian bytes with
+/// a table, which gives the same value as Unitree's bit loop (kept below
+/// as the definition and checked against it) faster: `fill_crc` went from
+/// 11.8 to 4.7 µs on a LowCmd and from 20.6 to 7.6 µs on a LowState
+/// (`examples/crc_speed.rs`, AMD EPYC, other work running), a noticeable
+/// part of a 1 kHz loop's budget; writing the C layout is most of the rest.
 pub fn unitree_crc32(words: impl IntoIterator<Item = u32>) -> u32 {
+    let mut crc = 0xFFFF_FFFFu32;
+    for word in words {
+        for byte in word.to_be_bytes() {
+            crc = (crc << 8) ^ TABLE[((crc >> 24) as u8 ^ byte) as usize];
+        }
+    }
+    crc
+}
+
+/// The checksum as Unitree's SDK writes it: each word fed in most
+/// significant bit first.
+#[cfg(test)]
+pub(crate) fn unitree_crc32_bitwise(words: impl IntoIterator<Item = u32>) -> u32 {
     let mut crc = 0xFFFF_FFFFu32;
     for word in words {
         for bit in (0..32).rev() {
@@ -72,3 +112,35 @@ macro_rules! crc_protected {
 
 crc_protected!(LowCmd);
 crc_protected!(LowState);
+
+#[cfg(test)]
+mod table_tests {
+    use super::*;
+
+    #[test]
+    fn table_equals_the_bit_loop() {
+        let mut x = 0x1234_5678u32;
+        for len in [0usize, 1, 5, 202, 294] {
+            let words: Vec<u32> = (0..len)
+                .map(|_| {
+                    x ^= x << 13;
+                    x ^= x >> 17;
+                    x ^= x << 5;
+                    x
+                })
+                .collect();
+            assert_eq!(
+                unitree_crc32(words.iter().copied()),
+                unitree_crc32_bitwise(words.iter().copied()),
+                "{len} words"
+            );
+        }
+        // CRC-32/MPEG-2's check value: "123456789" is not a whole number of
+        // words, so check the byte table on it directly.
+        let mut crc = 0xFFFF_FFFFu32;
+        for &b in b"123456789" {
+            crc = (crc << 8) ^ TABLE[((crc >> 24) as u8 ^ b) as usize];
+        }
+        assert_eq!(crc, 0x0376_E6E7);
+    }
+}
