@@ -314,10 +314,16 @@ impl<M: Sample> SampleReader<M> for DdsReader<M> {
         // event loop: this wait is for start-up (the first state, checking a
         // topic is free), not for the control loop, which takes without
         // waiting.
+        // Undecodable samples are summed over the polls, so that a
+        // publisher whose samples do not decode still shows up (the
+        // lowcmd-taken check relies on it).
         let deadline = Instant::now() + timeout;
+        let mut undecodable = 0;
         loop {
-            let taken = self.take_latest(into)?;
+            let mut taken = self.take_latest(into)?;
+            undecodable += taken.undecodable;
             if taken.samples > 0 || Instant::now() >= deadline {
+                taken.undecodable = undecodable;
                 return Ok(taken);
             }
             std::thread::sleep(Duration::from_micros(200));
