@@ -181,7 +181,9 @@ pub fn run(args: Sim2SimArgs) -> Result<()> {
     let exe = std::env::current_exe().context("finding the randpol binary")?;
     let domain = args
         .domain
-        .unwrap_or(30 + (std::process::id() % 150) as u16);
+        // Below 100: higher domains' UDP ports fall into the ephemeral
+        // range, where another socket may hold them.
+        .unwrap_or(2 + (std::process::id() % 97) as u16);
     let shifts: Vec<Shift> = if args.no_shifts {
         Shift::all().into_iter().take(1).collect()
     } else {

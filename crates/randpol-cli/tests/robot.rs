@@ -25,8 +25,10 @@ fn randpol() -> Command {
 
 /// A DDS domain of this test process's own (and per test), so parallel
 /// runs on one machine do not meet.
+/// Below 100, so that the domain's UDP ports stay out of the ephemeral
+/// port range (see randpol-dds's tests/cyclone_peer.rs).
 fn domain(offset: u32) -> String {
-    (150 + offset + 3 * (std::process::id() % 25)).to_string()
+    (2 + offset + 3 * (std::process::id() % 32)).to_string()
 }
 
 fn scratch(name: &str) -> PathBuf {

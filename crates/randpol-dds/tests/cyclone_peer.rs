@@ -100,9 +100,12 @@ impl Drop for Peer {
 }
 
 /// A domain of its own per test process, so parallel test runs on one
-/// machine do not see each other.
+/// machine do not see each other. Kept below 100: a domain's well-known
+/// UDP ports are 7400 + 250 d + ..., and above d = 100 they fall into
+/// Linux's ephemeral range (32768-60999), where any other socket may
+/// already hold them (Cyclone then fails to start: "failed to bind").
 fn test_domain(offset: u16) -> u16 {
-    20 + offset + 2 * (std::process::id() % 100) as u16
+    2 + offset + 2 * (std::process::id() % 45) as u16
 }
 
 fn json_number(line: &str, key: &str) -> f64 {
