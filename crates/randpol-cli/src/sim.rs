@@ -231,12 +231,9 @@ pub fn run(args: SimArgs) -> Result<SimRecord> {
     Ok(record)
 }
 
-/// Writes `value` as JSON through a temporary file and a rename, so a
+/// Writes `value` as JSON through the checkpoints' atomic write, so a
 /// killed run leaves either the old file or the new one.
 pub fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<()> {
-    let tmp = path.with_extension("json.tmp");
-    std::fs::write(&tmp, serde_json::to_vec_pretty(value)?)
-        .with_context(|| format!("writing {}", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("writing {}", path.display()))?;
-    Ok(())
+    randpol_core::checkpoint::write_atomic(path, &serde_json::to_vec_pretty(value)?)
+        .with_context(|| format!("writing {}", path.display()))
 }
