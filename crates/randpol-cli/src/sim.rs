@@ -6,13 +6,13 @@ use anyhow::{Context, Result, anyhow};
 use clap::{Args, ValueEnum};
 use randpol_dds::RustDds;
 use randpol_sim::{BridgeConfig, GamepadScript, Protocol, SimOptions, SimRobot, run_bridge};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ProtocolKind {
     /// The paper's hardware test: 0.25-1.0 m/s forward, then turns at 0.5 m/s.
@@ -22,6 +22,14 @@ pub enum ProtocolKind {
 }
 
 impl ProtocolKind {
+    /// The name the `--protocol` flag takes.
+    pub fn name(self) -> String {
+        self.to_possible_value()
+            .expect("every protocol has a flag name")
+            .get_name()
+            .to_string()
+    }
+
     pub fn protocol(self) -> Protocol {
         match self {
             ProtocolKind::Hardware => Protocol::hardware(),
@@ -78,8 +86,8 @@ pub struct SimArgs {
     pub record: Option<PathBuf>,
 }
 
-/// What `--record` writes.
-#[derive(Serialize)]
+/// What `--record` writes (and `sim2sim` reads back).
+#[derive(Serialize, Deserialize)]
 pub struct SimRecord {
     pub options: SimOptions,
     pub protocol: Option<ProtocolKind>,

@@ -114,7 +114,7 @@ fn run_one(
     let mut sim = Command::new(exe);
     sim.args(["sim", "--network", "lo", "--torque-speed-curve"])
         .args(["--domain", &domain.to_string()])
-        .args(["--protocol", protocol_name(protocol)])
+        .args(["--protocol", &protocol.name()])
         .args(["--latency-ms", &shift.latency_ms.to_string()])
         .args(["--payload", &shift.payload_kg.to_string()])
         .args(["--wait", "60"])
@@ -148,29 +148,22 @@ fn run_one(
     let budget = Duration::from_secs_f64(length + 90.0);
     wait_exit(&mut sim, "randpol sim", budget)?;
     wait_exit(&mut deploy, "randpol deploy", Duration::from_secs(30))?;
-    let rec: serde_json::Value = serde_json::from_slice(
+    let rec: crate::sim::SimRecord = serde_json::from_slice(
         &std::fs::read(&record).with_context(|| format!("reading {}", record.display()))?,
-    )?;
-    let table = serde_json::from_value(rec["table"].clone()).ok();
+    )
+    .with_context(|| format!("parsing {}", record.display()))?;
     let deploy_summary = std::fs::read(&summary)
         .ok()
         .and_then(|b| serde_json::from_slice(&b).ok());
     Ok(RunResult {
         shift: shift.clone(),
-        table,
-        latency_us: serde_json::from_value(rec["latency_us"].clone()).ok(),
-        sim_overruns: rec["overruns"].as_u64().unwrap_or(0),
-        sim_catch_up_steps: rec["catch_up_steps"].as_u64().unwrap_or(0),
-        sim_lag_ms: rec["lag_ms"].as_u64().unwrap_or(0),
+        table: rec.table,
+        latency_us: rec.latency_us,
+        sim_overruns: rec.overruns,
+        sim_catch_up_steps: rec.catch_up_steps,
+        sim_lag_ms: rec.lag_ms,
         deploy: deploy_summary,
     })
-}
-
-fn protocol_name(p: ProtocolKind) -> &'static str {
-    match p {
-        ProtocolKind::Hardware => "hardware",
-        ProtocolKind::Smoke => "smoke",
-    }
 }
 
 pub fn run(args: Sim2SimArgs) -> Result<()> {
@@ -194,11 +187,11 @@ pub fn run(args: Sim2SimArgs) -> Result<()> {
         "# sim2sim: {} through `randpol deploy` on `randpol sim` (DDS on loopback)\n\n\
          Protocol `{}`: stand (L2+A), walk (Start), each command held, scored after it settles.\n\n",
         export.display(),
-        protocol_name(args.protocol)
+        args.protocol.name()
     );
     for (i, shift) in shifts.iter().enumerate() {
         println!("sim2sim: {} ...", shift.name);
-        let tag = format!("{}-{}", protocol_name(args.protocol), i);
+        let tag = format!("{}-{}", args.protocol.name(), i);
         let r = run_one(&exe, &export, args.protocol, shift, domain, &out, &tag)
             .with_context(|| format!("sim2sim run '{}'", shift.name))?;
         if let Some(t) = &r.table {
@@ -226,7 +219,7 @@ pub fn run(args: Sim2SimArgs) -> Result<()> {
         md += &format!("\n{timing}.\n\n");
         results.push(r);
     }
-    std::fs::write(out.join("sim2sim.md"), &md)?;
+    randpol_core::checkpoint::write_atomic(&out.join("sim2sim.md"), md.as_bytes())?;
     crate::sim::write_json(&out.join("sim2sim.json"), &results)?;
     println!("sim2sim: wrote {}", out.join("sim2sim.md").display());
     Ok(())

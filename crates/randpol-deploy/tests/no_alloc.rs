@@ -1,11 +1,11 @@
-//! A control tick allocates nothing: a counting global allocator watches
+//! A control tick allocates nothing: a counting global allocator (stats_alloc) watches
 //! ticks through every mode, the safety rules, the event drain and the log
 //! line after a warm-up. Its own test binary, so no other test's
 //! allocations are counted.
 
-use std::alloc::{GlobalAlloc, Layout, System};
+use stats_alloc::{INSTRUMENTED_SYSTEM, StatsAlloc};
+use std::alloc::System;
 use std::io;
-use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Duration;
 
 use randpol_deploy::{
@@ -13,27 +13,15 @@ use randpol_deploy::{
 };
 use randpol_go2_sdk::{Buttons, DeployConfig, Gamepad, LowState};
 
-struct Counting;
-
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
-
-// SAFETY: forwards to the system allocator; only counts.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
-        unsafe { System.alloc(l) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        unsafe { System.dealloc(p, l) }
-    }
-    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
-        unsafe { System.realloc(p, l, n) }
-    }
-}
-
+// Counts every thread's allocations (rayon's workers included).
 #[global_allocator]
-static A: Counting = Counting;
+static GLOBAL: &StatsAlloc<System> = &INSTRUMENTED_SYSTEM;
+
+/// Allocations (and reallocations) since the start of the program.
+fn allocations() -> usize {
+    let s = GLOBAL.stats();
+    s.allocations + s.reallocations
+}
 
 /// A policy that allocates nothing either: a fixed function of its input.
 struct Sine;
@@ -98,7 +86,7 @@ fn a_tick_allocates_nothing() {
         .collect();
     let mut modes = Vec::new();
     let mut count = |c: &mut Controller<Sine>, range: std::ops::Range<usize>| {
-        let before = ALLOCS.load(Ordering::Relaxed);
+        let before = allocations();
         let mut events = 0;
         for (t, s, inputs) in &script[range] {
             let now = Duration::from_millis(*t);
@@ -106,7 +94,7 @@ fn a_tick_allocates_nothing() {
             events += c.drain_events().count();
             log.write_if_due(&c.log_record(now)).unwrap();
         }
-        (ALLOCS.load(Ordering::Relaxed) - before, events)
+        (allocations() - before, events)
     };
     let (_, warm_events) = count(&mut c, 0..50);
     modes.push(c.mode());

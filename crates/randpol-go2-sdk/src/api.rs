@@ -68,27 +68,46 @@ pub struct Response {
     pub binary: Vec<i8>,
 }
 
-/// Appends XCDR1 fields to a growable body (alignment counted from the
-/// body's start).
-struct BodyWriter(Vec<u8>);
+/// Lays XCDR1 fields out in a body (alignment counted from the body's
+/// start). A counting writer only advances its position, so that
+/// `sample_len` and `write_sample` share one layout and neither allocates.
+struct BodyWriter<'a> {
+    /// `None` counts; `Some` holds exactly the body's bytes.
+    out: Option<&'a mut [u8]>,
+    pos: usize,
+}
 
-impl BodyWriter {
+impl<'a> BodyWriter<'a> {
+    fn counting() -> Self {
+        BodyWriter { out: None, pos: 0 }
+    }
+    fn emit(&mut self, bytes: &[u8]) {
+        if let Some(out) = self.out.as_deref_mut() {
+            out[self.pos..self.pos + bytes.len()].copy_from_slice(bytes);
+        }
+        self.pos += bytes.len();
+    }
     fn align(&mut self, n: usize) {
-        let to = self.0.len().next_multiple_of(n);
-        self.0.resize(to, 0);
+        let to = self.pos.next_multiple_of(n);
+        if let Some(out) = self.out.as_deref_mut() {
+            out[self.pos..to].fill(0);
+        }
+        self.pos = to;
     }
     fn put<const N: usize>(&mut self, bytes: [u8; N]) {
         self.align(N);
-        self.0.extend_from_slice(&bytes);
+        self.emit(&bytes);
     }
     fn string(&mut self, s: &str) {
         self.put((s.len() as u32 + 1).to_le_bytes());
-        self.0.extend_from_slice(s.as_bytes());
-        self.0.push(0);
+        self.emit(s.as_bytes());
+        self.emit(&[0]);
     }
-    fn bytes(&mut self, b: &[u8]) {
+    fn bytes(&mut self, b: impl ExactSizeIterator<Item = u8>) {
         self.put((b.len() as u32).to_le_bytes());
-        self.0.extend_from_slice(b);
+        for x in b {
+            self.emit(&[x]);
+        }
     }
 }
 
@@ -143,40 +162,52 @@ impl<'a> BodyReader<'a> {
     }
 }
 
-fn finish(body: BodyWriter, out: &mut [u8]) -> Result<usize, EncodeError> {
-    let n = HEADER_LEN + body.0.len();
-    let got = out.len();
-    let dst = out
-        .get_mut(..n)
-        .ok_or(EncodeError::BufferTooSmall { needed: n, got })?;
-    dst[..HEADER_LEN].copy_from_slice(&CDR_LE_HEADER);
-    dst[HEADER_LEN..].copy_from_slice(&body.0);
-    Ok(n)
+/// A sample whose body `layout` writes: the shared half of `sample_len`
+/// and `write_sample` for the variable-length service messages.
+trait Layout {
+    fn layout(&self, w: &mut BodyWriter);
+
+    fn laid_out_len(&self) -> usize {
+        let mut w = BodyWriter::counting();
+        self.layout(&mut w);
+        HEADER_LEN + w.pos
+    }
+
+    fn write_laid_out(&self, out: &mut [u8]) -> Result<usize, EncodeError> {
+        let n = self.laid_out_len();
+        let got = out.len();
+        let dst = out
+            .get_mut(..n)
+            .ok_or(EncodeError::BufferTooSmall { needed: n, got })?;
+        let (header, body) = dst.split_at_mut(HEADER_LEN);
+        header.copy_from_slice(&CDR_LE_HEADER);
+        self.layout(&mut BodyWriter {
+            out: Some(body),
+            pos: 0,
+        });
+        Ok(n)
+    }
 }
 
-impl Request {
-    fn body(&self) -> BodyWriter {
-        let mut w = BodyWriter(Vec::with_capacity(
-            48 + self.parameter.len() + self.binary.len(),
-        ));
+impl Layout for Request {
+    fn layout(&self, w: &mut BodyWriter) {
         w.put(self.id.to_le_bytes());
         w.put(self.api_id.to_le_bytes());
         w.put(self.lease_id.to_le_bytes());
         w.put(self.priority.to_le_bytes());
         w.put([self.noreply as u8]);
         w.string(&self.parameter);
-        w.bytes(&self.binary);
-        w
+        w.bytes(self.binary.iter().copied());
     }
 }
 
 impl Sample for Request {
     const DDS_TYPE_NAME: &'static str = "unitree_api::msg::dds_::Request_";
     fn sample_len(&self) -> usize {
-        HEADER_LEN + self.body().0.len()
+        self.laid_out_len()
     }
     fn write_sample(&self, out: &mut [u8]) -> Result<usize, EncodeError> {
-        finish(self.body(), out)
+        self.write_laid_out(out)
     }
     fn read_body(&mut self, body: &[u8]) -> Result<(), DecodeError> {
         let mut r = BodyReader { body, pos: 0 };
@@ -200,26 +231,23 @@ impl Sample for Request {
     }
 }
 
-impl Response {
-    fn body(&self) -> BodyWriter {
-        let mut w = BodyWriter(Vec::with_capacity(32 + self.data.len() + self.binary.len()));
+impl Layout for Response {
+    fn layout(&self, w: &mut BodyWriter) {
         w.put(self.id.to_le_bytes());
         w.put(self.api_id.to_le_bytes());
         w.put(self.code.to_le_bytes());
         w.string(&self.data);
-        let bytes: Vec<u8> = self.binary.iter().map(|&b| b as u8).collect();
-        w.bytes(&bytes);
-        w
+        w.bytes(self.binary.iter().map(|&b| b as u8));
     }
 }
 
 impl Sample for Response {
     const DDS_TYPE_NAME: &'static str = "unitree_api::msg::dds_::Response_";
     fn sample_len(&self) -> usize {
-        HEADER_LEN + self.body().0.len()
+        self.laid_out_len()
     }
     fn write_sample(&self, out: &mut [u8]) -> Result<usize, EncodeError> {
-        finish(self.body(), out)
+        self.write_laid_out(out)
     }
     fn read_body(&mut self, body: &[u8]) -> Result<(), DecodeError> {
         let mut r = BodyReader { body, pos: 0 };

@@ -107,21 +107,9 @@ pub mod names {
     ];
 
     /// Joints in Unitree SDK motor order (index = `motor_cmd` slot). These
-    /// are also the names a deploy file lists.
-    pub const SDK_JOINTS: [&str; NUM_JOINTS] = [
-        "FR_hip_joint",
-        "FR_thigh_joint",
-        "FR_calf_joint",
-        "FL_hip_joint",
-        "FL_thigh_joint",
-        "FL_calf_joint",
-        "RR_hip_joint",
-        "RR_thigh_joint",
-        "RR_calf_joint",
-        "RL_hip_joint",
-        "RL_thigh_joint",
-        "RL_calf_joint",
-    ];
+    /// are also the names a deploy file lists; the SDK crate owns them so
+    /// that the robot runtime checks deploy files against the same list.
+    pub const SDK_JOINTS: [&str; NUM_JOINTS] = randpol_go2_sdk::deploy_file::SDK_JOINT_NAMES;
 }
 
 /// Policy joint `i` is SDK motor `JOINT_IDS_MAP[i]`: a deployment writes

@@ -129,11 +129,6 @@ fn joint_orders_and_sdk_map() {
         seen[sdk] = true;
         assert_eq!(names::SDK_JOINTS[sdk], names::POLICY_JOINTS[i]);
     }
-    // The robot runtime checks deploy files against the SDK crate's names.
-    assert_eq!(
-        names::SDK_JOINTS,
-        randpol_go2_sdk::deploy_file::SDK_JOINT_NAMES
-    );
     // SDK order: FR FL RR RL, each hip thigh calf.
     for (k, leg) in ["FR", "FL", "RR", "RL"].iter().enumerate() {
         for (part, name) in ["hip", "thigh", "calf"].iter().enumerate() {

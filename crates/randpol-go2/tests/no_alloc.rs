@@ -1,34 +1,22 @@
-//! Stepping allocates nothing: a counting global allocator watches 500
+//! Stepping allocates nothing: a counting global allocator (stats_alloc) watches 500
 //! steps (with resets, pushes and command resampling) after a warm-up.
 //! Its own test binary, so no other test's allocations are counted.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use stats_alloc::{INSTRUMENTED_SYSTEM, StatsAlloc};
+use std::alloc::System;
 
 use randpol_core::env::VecEnv;
 use randpol_go2::{Go2TaskConfig, Go2VecEnv, TaskVariant};
 
-struct Counting;
-
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
-
-// SAFETY: forwards to the system allocator; only counts.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
-        unsafe { System.alloc(l) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        unsafe { System.dealloc(p, l) }
-    }
-    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
-        unsafe { System.realloc(p, l, n) }
-    }
-}
-
+// Counts every thread's allocations (rayon's workers included).
 #[global_allocator]
-static A: Counting = Counting;
+static GLOBAL: &StatsAlloc<System> = &INSTRUMENTED_SYSTEM;
+
+/// Allocations (and reallocations) since the start of the program.
+fn allocations() -> usize {
+    let s = GLOBAL.stats();
+    s.allocations + s.reallocations
+}
 
 #[test]
 fn stepping_allocates_nothing() {
@@ -58,11 +46,11 @@ fn count_allocations(mut cfg: Go2TaskConfig) {
         env.step(&actions);
     }
     let steps = 500;
-    let before = ALLOCS.load(Ordering::Relaxed);
+    let before = allocations();
     for _ in 0..steps {
         env.step(&actions);
     }
-    let n = ALLOCS.load(Ordering::Relaxed) - before;
+    let n = allocations() - before;
     println!("{:?}: {n} allocations in {steps} steps", cfg.variant);
     // The one allocation left is not ours: each step enters the rayon pool
     // once, through its injector queue, which links in a new block every 63

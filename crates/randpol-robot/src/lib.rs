@@ -215,7 +215,7 @@ pub fn deploy(args: &DeployArgs) -> Result<RuntimeReport> {
             state_to_command_p99_us: report.state_to_command.quantile_us(0.99),
             final_mode: report.final_mode.to_string(),
         };
-        std::fs::write(path, serde_json::to_vec_pretty(&summary)?)
+        randpol_core::checkpoint::write_atomic(path, &serde_json::to_vec_pretty(&summary)?)
             .with_context(|| format!("writing {}", path.display()))?;
     }
     Ok(report)
