@@ -66,6 +66,10 @@ pub struct SimArgs {
     /// reference presets train with (the real motors have one).
     #[arg(long)]
     pub torque_speed_curve: bool,
+    /// The physics step (ms): 1 (default, one per state at 1 kHz), 2
+    /// (unitree_mujoco's C++ simulator), 5 (training's); must divide 20.
+    #[arg(long)]
+    pub physics_step_ms: Option<u32>,
     /// A gamepad script (TOML `[[event]]` list), on a clock that starts at
     /// the first LowCmd.
     #[arg(long, conflicts_with = "protocol")]
@@ -130,6 +134,9 @@ pub fn load_options(args: &SimArgs) -> Result<SimOptions> {
     }
     if args.torque_speed_curve {
         opts.torque_speed_curve = true;
+    }
+    if let Some(ms) = args.physics_step_ms {
+        opts.physics_step_ms = ms;
     }
     opts.validate()
         .map_err(|e| anyhow!("simulator options: {e}"))?;

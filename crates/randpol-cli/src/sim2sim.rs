@@ -32,6 +32,10 @@ pub struct Sim2SimArgs {
     /// Where sim2sim.md/json and the logs go (default: the export folder).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// The simulator's physics step (ms) for every run: 1 (default), 2
+    /// (unitree_mujoco's C++ simulator) or 5 (training's).
+    #[arg(long, default_value_t = 1)]
+    pub physics_step_ms: u32,
 }
 
 /// One simulator variant.
@@ -101,7 +105,7 @@ fn wait_exit(child: &mut Killer, what: &str, timeout: Duration) -> Result<()> {
 fn run_one(
     exe: &Path,
     export: &Path,
-    protocol: ProtocolKind,
+    args: &Sim2SimArgs,
     shift: &Shift,
     domain: u16,
     out: &Path,
@@ -110,13 +114,14 @@ fn run_one(
     let record = out.join(format!("sim2sim-{tag}.sim.json"));
     let summary = out.join(format!("sim2sim-{tag}.deploy.json"));
     let log = out.join(format!("sim2sim-{tag}.csv"));
-    let length = protocol.protocol().duration();
+    let length = args.protocol.protocol().duration();
     let mut sim = Command::new(exe);
     sim.args(["sim", "--network", "lo", "--torque-speed-curve"])
         .args(["--domain", &domain.to_string()])
-        .args(["--protocol", &protocol.name()])
+        .args(["--protocol", &args.protocol.name()])
         .args(["--latency-ms", &shift.latency_ms.to_string()])
         .args(["--payload", &shift.payload_kg.to_string()])
+        .args(["--physics-step-ms", &args.physics_step_ms.to_string()])
         .args(["--wait", "60"])
         .arg("--record")
         .arg(&record);
@@ -185,14 +190,16 @@ pub fn run(args: Sim2SimArgs) -> Result<()> {
     let mut results = Vec::new();
     let mut md = format!(
         "# sim2sim: {} through `randpol deploy` on `randpol sim` (DDS on loopback)\n\n\
-         Protocol `{}`: stand (L2+A), walk (Start), each command held, scored after it settles.\n\n",
+         Protocol `{}`: stand (L2+A), walk (Start), each command held, scored after it settles. \
+         Physics step {} ms.\n\n",
         export.display(),
-        args.protocol.name()
+        args.protocol.name(),
+        args.physics_step_ms
     );
     for (i, shift) in shifts.iter().enumerate() {
         println!("sim2sim: {} ...", shift.name);
         let tag = format!("{}-{}", args.protocol.name(), i);
-        let r = run_one(&exe, &export, args.protocol, shift, domain, &out, &tag)
+        let r = run_one(&exe, &export, &args, shift, domain, &out, &tag)
             .with_context(|| format!("sim2sim run '{}'", shift.name))?;
         if let Some(t) = &r.table {
             let text = t.markdown(&shift.name);

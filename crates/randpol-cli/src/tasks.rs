@@ -36,8 +36,7 @@ impl TaskConfig {
                 obs_dim: randpol_go2::env::OBS_DIM,
                 critic_obs_dim: randpol_go2::env::CRITIC_OBS_DIM,
                 action_dim: randpol_go2::env::ACTION_DIM,
-                max_episode_steps: (c.episode_length_s / c.step_dt(randpol_go2::model::PHYSICS_DT))
-                    .round() as usize,
+                max_episode_steps: (c.episode_length_s / c.step_dt()).round() as usize,
             },
         }
     }

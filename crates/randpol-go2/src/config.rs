@@ -34,7 +34,12 @@ pub struct Go2TaskConfig {
     pub variant: TaskVariant,
     /// Episode length; the step count is `ceil(episode_length_s / step_dt)`.
     pub episode_length_s: f64,
-    /// Physics steps (of the model's 0.005 s) per policy step.
+    /// The physics step (s); the model's own is 0.005, as Isaac Lab's Go2
+    /// task steps. A finer step costs collection time in proportion and
+    /// moves the contact dynamics toward the 1 kHz physics of `randpol
+    /// sim` (docs/deploy.md, "Physics step").
+    pub physics_dt: f64,
+    /// Physics steps per policy step.
     pub decimation: usize,
     /// Joint target = `action_scale * a + default pose`.
     pub action_scale: f64,
@@ -69,6 +74,7 @@ impl Default for Go2TaskConfig {
             num_envs: 4096,
             variant: TaskVariant::Flat,
             episode_length_s: 20.0,
+            physics_dt: crate::model::PHYSICS_DT,
             decimation: 4,
             action_scale: 0.25,
             kp: 25.0,
@@ -269,9 +275,9 @@ fn within(key: &str, inner: Range, outer_key: &str, outer: Range) -> Result<(), 
 }
 
 impl Go2TaskConfig {
-    /// The policy step (s) for the model's physics step `physics_dt`.
-    pub fn step_dt(&self, physics_dt: f64) -> f64 {
-        physics_dt * self.decimation as f64
+    /// The policy step (s): `physics_dt x decimation`.
+    pub fn step_dt(&self) -> f64 {
+        self.physics_dt * self.decimation as f64
     }
 
     /// Checks every value that would make the task meaningless; the error
@@ -283,6 +289,15 @@ impl Go2TaskConfig {
         finite("episode_length_s", self.episode_length_s)?;
         if self.episode_length_s <= 0.0 {
             return Err("go2 config: episode_length_s must be positive".into());
+        }
+        finite("physics_dt", self.physics_dt)?;
+        // MuJoCo's contacts need several steps per solref time constant
+        // (0.02 s); past 0.01 s the robot no longer stands.
+        if !(self.physics_dt > 0.0 && self.physics_dt <= 0.01) {
+            return Err(format!(
+                "go2 config: physics_dt = {} must be in (0, 0.01] s",
+                self.physics_dt
+            ));
         }
         if self.decimation == 0 {
             return Err("go2 config: decimation must be at least 1".into());

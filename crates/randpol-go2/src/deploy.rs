@@ -20,7 +20,6 @@ use crate::env::{
     ANG_VEL_SCALE, JOINT_VEL_SCALE, OBS_ANG_VEL, OBS_CLIP, OBS_COMMAND, OBS_DIM, OBS_GRAVITY,
     OBS_JOINT_POS, OBS_JOINT_VEL, OBS_LAST_ACTION,
 };
-use crate::model::PHYSICS_DT;
 use crate::{DEFAULT_POSE, Go2TaskConfig, JOINT_IDS_MAP, JOINT_POS_LIMITS, NUM_JOINTS, names};
 pub use randpol_go2_sdk::deploy_file::{DeployConfig, ObservationLayout, ObservationTerm};
 use serde::de::{MapAccess, Visitor};
@@ -46,7 +45,7 @@ pub fn deploy_config(task: &Go2TaskConfig, normalizer_in_onnx: bool) -> DeployCo
         damping[sdk] = task.kd;
     }
     DeployConfig {
-        step_dt: PHYSICS_DT * task.decimation as f64,
+        step_dt: task.step_dt(),
         joint_ids_map: JOINT_IDS_MAP,
         policy_joint_names: names::POLICY_JOINTS.iter().map(|s| s.to_string()).collect(),
         sdk_joint_names: names::SDK_JOINTS.iter().map(|s| s.to_string()).collect(),

@@ -59,6 +59,31 @@ fn config_defaults_are_the_spec_values_and_valid() {
 }
 
 #[test]
+fn a_finer_physics_step_reaches_the_model_and_keeps_the_policy_step() {
+    let c = Go2TaskConfig {
+        num_envs: 2,
+        threads: 1,
+        physics_dt: 0.002,
+        decimation: 10,
+        ..Default::default()
+    };
+    assert_eq!(c.step_dt(), 0.02);
+    let env = Go2VecEnv::new(&c).unwrap();
+    assert_eq!(env.data(0).model().opt().timestep, 0.002);
+    assert_eq!(env.step_dt(), 0.02);
+    assert_eq!(env.spec().max_episode_steps, 1000);
+    for bad in [0.0, -0.001, 0.02, f64::NAN] {
+        let e = Go2TaskConfig {
+            physics_dt: bad,
+            ..c.clone()
+        }
+        .validate()
+        .unwrap_err();
+        assert!(e.contains("physics_dt"), "{e}");
+    }
+}
+
+#[test]
 fn config_errors_name_the_key() {
     let err = serde_json::from_str::<Go2TaskConfig>(r#"{"rewards": {"track_lin": 1}}"#)
         .unwrap_err()

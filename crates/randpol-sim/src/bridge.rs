@@ -138,7 +138,13 @@ pub fn run_bridge<T: Transport>(
         // physics it was trained on. Beyond MAX_CATCH_UP steps per tick
         // the simulation slows down instead, and the lag is reported.
         let due = started.elapsed().as_millis() as u64 + 1;
+        // With a physics step longer than 1 ms, the ticks in between publish
+        // the same state again (as unitree_mujoco's 1 kHz bridge does over
+        // its 2 ms physics).
         for step in 0..MAX_CATCH_UP {
+            if sim.tick() >= due {
+                break;
+            }
             let script_ms = first_tick.map(|t0| sim.tick() - t0);
             if let (Some(script), Some(ms)) = (&cfg.gamepad, script_ms) {
                 sim.set_gamepad(script.gamepad_at_ms(ms));
@@ -175,9 +181,6 @@ pub fn run_bridge<T: Transport>(
                         break;
                     }
                 }
-            }
-            if sim.tick() >= due {
-                break;
             }
         }
         report.lag_ms = due.saturating_sub(sim.tick());

@@ -1,18 +1,20 @@
 //! The simulated robot's MuJoCo model: the project's Go2 MJCF as training
-//! uses it, plus the IMU sensors and the payload, at a 1 ms step, with the
-//! ground friction of the options.
+//! uses it, plus the IMU sensors and the payload, at a 1 ms step (or the
+//! options' `physics_step_ms`), with the ground friction of the options.
 //!
 //! Contacts, solver, integrator and joint dynamics are the training
 //! model's own; only the step changes, because a motor controller and a
-//! 1 kHz bridge see the robot every millisecond.
+//! 1 kHz bridge see the robot every millisecond. The step is not a detail:
+//! the same policy walks about 0.15 m/s faster at 1 ms than at training's
+//! 5 ms (docs/deploy.md, "Physics step").
 
 use randpol_go2::mujoco_rs::prelude::*;
 use randpol_go2::{GO2_XML, Go2Model, names};
 
 use crate::options::{SimOptions, Terrain};
 
-/// The physics step (s): one per `LowState`, as unitree_mujoco's bridge
-/// publishes at 1 kHz.
+/// The default physics step (s): one per `LowState`, as unitree_mujoco's
+/// bridge publishes at 1 kHz.
 pub const SIM_DT: f64 = 0.001;
 
 /// Name of the payload body (present only with a payload).
@@ -69,7 +71,7 @@ pub(crate) fn build(opts: &SimOptions) -> Result<(Go2Model, SensorAdr), String> 
     }
     let xml = sim_xml(opts)?;
     let mut go2 = Go2Model::from_xml_str(&xml)?;
-    go2.model.opt_mut().timestep = SIM_DT;
+    go2.model.opt_mut().timestep = f64::from(opts.physics_step_ms) * 1e-3;
     if let Some(f) = opts.friction {
         // Robot geoms carry priority 1, so their friction is the contact's;
         // the floor is set too so that the value holds whatever the mixing

@@ -37,6 +37,12 @@ pub struct SimOptions {
     /// reference presets turn it on; the task's default is off). The motor
     /// limits (23.7 / 45.43 N m) apply either way.
     pub torque_speed_curve: bool,
+    /// The physics step (ms). 1, the default, steps with every `LowState`
+    /// at the bridge's 1 kHz; 2 is unitree_mujoco's C++ simulator (MuJoCo's
+    /// default step), 5 its Python one and training's. Between physics
+    /// steps the bridge publishes the same state again. Must divide 20 (the
+    /// 50 Hz record) and be at most 10.
+    pub physics_step_ms: u32,
 }
 
 impl Default for SimOptions {
@@ -50,6 +56,7 @@ impl Default for SimOptions {
             payload: Payload::default(),
             terrain: Terrain::Flat,
             torque_speed_curve: false,
+            physics_step_ms: 1,
         }
     }
 }
@@ -146,6 +153,12 @@ impl SimOptions {
     /// Refuses values no robot has: negative or non-finite noise, mass or
     /// offset, non-positive friction, latency past [`MAX_LATENCY_MS`].
     pub fn validate(&self) -> Result<(), String> {
+        if !(1..=10).contains(&self.physics_step_ms) || 20 % self.physics_step_ms != 0 {
+            return Err(format!(
+                "sim options: physics_step_ms = {} must be 1, 2, 4, 5 or 10",
+                self.physics_step_ms
+            ));
+        }
         if self.latency_ms > MAX_LATENCY_MS {
             return Err(format!(
                 "sim options: latency_ms = {} is above the {MAX_LATENCY_MS} ms limit",

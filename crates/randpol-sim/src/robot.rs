@@ -25,7 +25,7 @@ use randpol_go2_sdk::{
 
 use crate::command_queue::{CommandQueue, LegCommand};
 use crate::gamepad_script::GamepadScript;
-use crate::model::{self, SIM_DT, SensorAdr};
+use crate::model::{self, SensorAdr};
 use crate::options::{SimOptions, StartPose};
 
 /// The crouch of [`StartPose::Lying`], per leg (hip, thigh, calf).
@@ -277,8 +277,8 @@ impl SimRobot {
         true
     }
 
-    /// Advances 1 ms: the motor law on the state now, one physics step,
-    /// the readings of the new state.
+    /// Advances one physics step (`physics_step_ms`, 1 ms by default): the
+    /// motor law on the state now, the step, the readings of the new state.
     pub fn step(&mut self) {
         if let Some(cmd) = self.queue.pop_due(self.tick) {
             self.held = cmd;
@@ -301,7 +301,7 @@ impl SimRobot {
         }
         self.data.step2();
         self.read_interval();
-        self.tick += 1;
+        self.tick += u64::from(self.opts.physics_step_ms);
         self.stats.steps += 1;
         self.data.step1();
         self.measure();
@@ -454,14 +454,15 @@ impl SimRobot {
         self.gamepad = GamepadSource::Fixed(pad);
     }
 
-    /// Physics steps since the start: the `LowState` tick (ms).
+    /// Simulated milliseconds since the start: the `LowState` tick (one per
+    /// physics step at the default 1 ms step).
     pub fn tick(&self) -> u64 {
         self.tick
     }
 
     /// Simulated time (s), exact in steps.
     pub fn time(&self) -> f64 {
-        self.tick as f64 * SIM_DT
+        self.tick as f64 * 1e-3
     }
 
     pub fn options(&self) -> &SimOptions {

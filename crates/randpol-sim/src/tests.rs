@@ -275,6 +275,30 @@ fn the_physics_step_is_one_millisecond() {
 }
 
 #[test]
+fn a_longer_physics_step_keeps_the_tick_in_milliseconds() {
+    let mut s = sim(SimOptions {
+        physics_step_ms: 5,
+        ..SimOptions::default()
+    });
+    assert_eq!(s.data().model().opt().timestep, 0.005);
+    for _ in 0..200 {
+        s.step();
+    }
+    assert_eq!(s.tick(), 1000);
+    assert_eq!(s.time(), 1.0);
+    assert!((s.data().time() - 1.0).abs() < 1e-9);
+    for bad in [0, 3, 20] {
+        let e = SimRobot::new(SimOptions {
+            physics_step_ms: bad,
+            ..SimOptions::default()
+        })
+        .err()
+        .expect("refused");
+        assert!(e.contains("physics_step_ms"), "{e}");
+    }
+}
+
+#[test]
 fn a_payload_adds_exactly_its_mass_where_it_is_put() {
     let nominal = sim(SimOptions::default());
     assert!((nominal.total_mass() - GO2_MASS).abs() < 1e-12);

@@ -249,9 +249,10 @@ impl Go2VecEnv {
             None => Go2Model::load()?,
             Some(map) => terrain_model(map)?,
         };
-        let (base_model, ids) = (go2.model, go2.ids);
-        let physics_dt = base_model.opt().timestep;
-        let step_dt = cfg.step_dt(physics_dt);
+        let (mut base_model, ids) = (go2.model, go2.ids);
+        base_model.opt_mut().timestep = cfg.physics_dt;
+        let physics_dt = cfg.physics_dt;
+        let step_dt = cfg.step_dt();
         let max_episode_steps = (cfg.episode_length_s / step_dt - 1e-9).ceil() as u32;
         let nq = usize::try_from(base_model.nq()).map_err(|e| e.to_string())?;
         let home_qpos = base_model.key_qpos()[ids.home_key * nq..(ids.home_key + 1) * nq].to_vec();
