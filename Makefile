@@ -9,12 +9,15 @@ RUN_DIR ?= runs/main-$(STAMP)
 
 .PHONY: setup build run test bench lint
 
-# MuJoCo 3.17.0, the figures' font and Cyclone DDS (the real DDS peer of
-# the transport tests) into third_party/ (idempotent; see scripts/setup-*.sh).
+# MuJoCo 3.17.0, the figures' font and Cyclone DDS (the real DDS peers of
+# the transport tests: 11.0.1's Python binding, and the robot's 0.10.2 from
+# Debian's packages under a C peer) into third_party/ (idempotent; see
+# scripts/setup-*.sh).
 setup:
 	./scripts/setup-mujoco.sh
 	./scripts/setup-fonts.sh
 	./scripts/setup-cyclonedds.sh
+	./scripts/setup-cyclonedds-c.sh
 
 build: setup
 	$(CARGO) build --release --locked

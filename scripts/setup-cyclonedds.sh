@@ -11,7 +11,8 @@
 # Why 11.0.1: it is the only release with a prebuilt wheel for CPython
 # 3.10+ on x86-64 Linux (0.10.x, the robot's own version, is source-only
 # and needs a Cyclone C build). The wire format of the Go2's @final types
-# is XCDR1 in both.
+# is XCDR1 in both. The robot's 0.10.2 itself is tested through a C peer
+# on Debian's packages (scripts/setup-cyclonedds-c.sh).
 #
 # Installed with `pip install --target` into the project's ignored
 # third_party/ folder: nothing goes into the system or user site-packages.

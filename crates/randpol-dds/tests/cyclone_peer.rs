@@ -8,6 +8,11 @@
 //! with valid CRCs, and our command's values came back.
 //! `scripts/dds/services.py` stands in for the robot's motion_switcher and
 //! sport services, for the sport-mode release.
+//!
+//! The same exchange runs against Cyclone DDS 0.10.2, the robot's own
+//! version, through a C peer (`scripts/dds/c-peer`, built on Debian's
+//! 0.10.2 packages by `scripts/setup-cyclonedds-c.sh`), which behaves as
+//! peer.py does.
 
 use randpol_dds::RustDds;
 use randpol_go2_sdk::api::{ReleaseTiming, release_sport_mode};
@@ -44,6 +49,20 @@ impl Peer {
         )
     }
 
+    /// The C peer on Cyclone DDS 0.10.2, with peer.py's flags and lines.
+    fn start_c(domain: u16, commands: usize) -> Peer {
+        let exe = root().join("third_party/cyclonedds-0.10.2/bin/lowlevel-peer");
+        assert!(
+            exe.is_file(),
+            "{} is missing: run `make setup` (scripts/setup-cyclonedds-c.sh)",
+            exe.display()
+        );
+        let mut cmd = Command::new(&exe);
+        cmd.args(["--interface", "lo", "--domain", &domain.to_string()])
+            .args(["--commands", &commands.to_string(), "--seconds", "30"]);
+        Self::from_command(cmd, "lowlevel-peer")
+    }
+
     fn spawn(script: &str, args: &[&str]) -> Peer {
         let cyclone = root().join("third_party/cyclonedds-11.0.1");
         assert!(
@@ -52,8 +71,8 @@ impl Peer {
             cyclone.display()
         );
         let python = std::env::var("PYTHON").unwrap_or_else(|_| "python3".into());
-        let mut child = Command::new(python)
-            .arg(root().join("scripts/dds").join(script))
+        let mut cmd = Command::new(python);
+        cmd.arg(root().join("scripts/dds").join(script))
             .args(["--interface", "lo"])
             .args(args)
             .env(
@@ -63,10 +82,15 @@ impl Peer {
                     cyclone.display(),
                     root().join("scripts/dds").display()
                 ),
-            )
+            );
+        Self::from_command(cmd, script)
+    }
+
+    fn from_command(mut cmd: Command, name: &str) -> Peer {
+        let mut child = cmd
             .stdout(Stdio::piped())
             .spawn()
-            .unwrap_or_else(|e| panic!("start scripts/dds/{script}: {e}"));
+            .unwrap_or_else(|e| panic!("start {name}: {e}"));
         let stdout = child.stdout.take().unwrap();
         let (tx, lines) = channel();
         std::thread::spawn(move || {
@@ -105,7 +129,7 @@ impl Drop for Peer {
 /// Linux's ephemeral range (32768-60999), where any other socket may
 /// already hold them (Cyclone then fails to start: "failed to bind").
 fn test_domain(offset: u16) -> u16 {
-    2 + offset + 2 * (std::process::id() % 45) as u16
+    2 + offset + 3 * (std::process::id() % 32) as u16
 }
 
 fn json_number(line: &str, key: &str) -> f64 {
@@ -119,12 +143,25 @@ fn json_number(line: &str, key: &str) -> f64 {
     rest[..end].trim().parse().unwrap()
 }
 
+const COMMANDS: usize = 60;
+
 #[test]
 fn lowstate_from_cyclone_and_lowcmd_to_cyclone() {
     let domain = test_domain(0);
-    const COMMANDS: usize = 60;
-    let peer = Peer::start(domain, COMMANDS);
-    peer.expect("ready", Duration::from_secs(20));
+    exchange(Peer::start(domain, COMMANDS), domain);
+}
+
+#[test]
+fn lowstate_and_lowcmd_with_the_robots_cyclone_0_10_2() {
+    let domain = test_domain(2);
+    let peer = Peer::start_c(domain, COMMANDS);
+    let ready = exchange(peer, domain);
+    assert!(ready.contains("\"cyclonedds\": \"0.10.2\""), "{ready}");
+}
+
+/// Both directions against `peer`; returns its "ready" line.
+fn exchange(peer: Peer, domain: u16) -> String {
+    let ready = peer.expect("ready", Duration::from_secs(20));
 
     let dds = RustDds::new(domain, Some("lo")).unwrap();
     let mut states = dds.reader::<LowState>(TOPIC_LOWSTATE).unwrap();
@@ -178,6 +215,7 @@ fn lowstate_from_cyclone_and_lowcmd_to_cyclone() {
     };
     assert_eq!(json_number(&done, "crc_bad"), 0.0, "{done}");
     assert!(json_number(&done, "received") >= COMMANDS as f64, "{done}");
+    ready
 }
 
 #[test]
