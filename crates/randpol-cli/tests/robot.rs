@@ -3,8 +3,9 @@
 //! beside another controller (a real Cyclone DDS peer publishing on
 //! rt/lowcmd), and a broken export named for what is wrong.
 //!
-//! The policy is the committed export in assets/policies/go2-flat-randpol
-//! (docs/deploy.md gives the command that made it).
+//! The policy is the committed export in assets/policies/go2-flat-randpol-2ms,
+//! trained with the physics at 2 ms so that it tracks on the simulator's
+//! 1 ms physics (docs/deploy.md gives the command that made it and why).
 
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
@@ -16,7 +17,7 @@ fn root() -> PathBuf {
 }
 
 fn policy() -> PathBuf {
-    root().join("assets/policies/go2-flat-randpol")
+    root().join("assets/policies/go2-flat-randpol-2ms")
 }
 
 fn randpol() -> Command {
@@ -63,12 +64,9 @@ fn sim2sim_smoke_walks_at_half_a_metre_per_second() {
     // 8 s scored at 50 Hz.
     assert!(row["samples"].as_u64().unwrap() >= 390, "{row}");
     assert_eq!(table["fell"], false, "{stdout}");
-    // The goal is 0.15 m/s. This policy overshoots on the 1 kHz simulator
-    // (about 0.64 m/s for 0.5; MAE 0.141-0.152 measured, docs/deploy.md),
-    // so the test holds the line a little above the goal rather than
-    // failing on the machine's load.
+    // Measured: 0.051-0.057 m/s (about 0.55 m/s walked for 0.5).
     let mae = row["vx_mae"].as_f64().unwrap();
-    assert!(mae < 0.2, "forward-velocity MAE {mae} m/s:\n{stdout}");
+    assert!(mae < 0.15, "forward-velocity MAE {mae} m/s:\n{stdout}");
     // The command path really was measured across both processes.
     let latency = results[0]["latency_us"][0].as_u64().unwrap();
     assert!(latency > 0 && latency < 20_000, "{latency} us");
