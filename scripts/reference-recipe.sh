@@ -3,7 +3,10 @@
 # authors' code trains it (go2-flat-randpol-reference: the reference recipe
 # at a 2-core scale on the flat task, 1024 envs x 50 steps), then an
 # ablation that turns its choices off one at a time.
-# 1. The recipe as it stands (initial std 1), seed 1, 40 iterations.
+# 1. The recipe as it stands (initial std 1): three seeds of 220 iterations
+#    (11.3M env steps), each evaluated; the seeds that had not walked by
+#    then continued: seed 2 to 240 iterations (it walked at 227), seed 1
+#    toward 590 (30.2M). The 40-iteration seed 1 of earlier versions stays.
 # 2. The recipe with an initial std of 0.5, five seeds of 220 iterations
 #    (11.3M env steps), each evaluated on the fixed command grid.
 # 3. The ablation: 40 iterations (2.0M env steps) of the std-0.5 recipe with
@@ -22,6 +25,12 @@ P=go2-flat-randpol-reference
 finished() { [ -f "$1/checkpoints/model_$(printf %06d "$2").safetensors" ]; }
 finished "$OUT/as-is-s1" 40 ||
   $B train --preset $P --out "$OUT/as-is-s1" --set runner.max_iterations=40
+$B sweep --preset $P --seeds 3 --out "$OUT/as-is"
+for cont in 2:240 1:590; do
+  seed=${cont%:*} its=${cont#*:}
+  finished "$OUT/as-is/$P-s$seed" "$its" ||
+    $B train --resume "$OUT/as-is/$P-s$seed" --set runner.max_iterations="$its"
+done
 $B sweep --preset $P --seeds 5 --out "$OUT/std05" --set model.init_std=0.5
 ablate() {
   local name=$1; shift
