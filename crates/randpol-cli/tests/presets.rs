@@ -78,6 +78,7 @@ fn preset_names_run_on_fixed_axes() {
         "-spec-text",
         "-lambda1",
         "-mlp-critic",
+        "-2ms",
     ];
     for (name, _) in PRESETS {
         if let Some(algo) = name.strip_prefix("pendulum-") {
