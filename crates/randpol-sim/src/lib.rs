@@ -93,7 +93,7 @@ pub mod robot;
 pub use bridge::{BaseSample, BridgeConfig, BridgeReport, run_bridge};
 pub use command_queue::LegCommand;
 pub use gamepad_script::{DEFAULT_HOLD_S, GamepadEvent, GamepadScript};
-pub use model::{SIM_DT, sim_xml};
+pub use model::{DEFAULT_PHYSICS_STEP_MS, sim_xml};
 pub use options::{MAX_LATENCY_MS, Payload, SensorNoise, SimOptions, StartPose, Terrain};
 pub use pacer::{PaceTick, Pacer};
 pub use protocol::{Protocol, ProtocolTable, SegmentScore};

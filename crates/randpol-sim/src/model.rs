@@ -13,9 +13,9 @@ use randpol_go2::{GO2_XML, Go2Model, names};
 
 use crate::options::{SimOptions, Terrain};
 
-/// The default physics step (s): one per `LowState`, as unitree_mujoco's
+/// The default physics step (ms): one per `LowState`, as unitree_mujoco's
 /// bridge publishes at 1 kHz.
-pub const SIM_DT: f64 = 0.001;
+pub const DEFAULT_PHYSICS_STEP_MS: u32 = 1;
 
 /// Name of the payload body (present only with a payload).
 pub const PAYLOAD_BODY: &str = "payload";

@@ -56,7 +56,7 @@ impl Default for SimOptions {
             payload: Payload::default(),
             terrain: Terrain::Flat,
             torque_speed_curve: false,
-            physics_step_ms: 1,
+            physics_step_ms: crate::model::DEFAULT_PHYSICS_STEP_MS,
         }
     }
 }

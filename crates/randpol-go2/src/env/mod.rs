@@ -130,7 +130,6 @@ pub const ACTION_DIM: usize = NUM_JOINTS;
 #[derive(Debug, Clone)]
 struct Consts {
     cfg: Go2TaskConfig,
-    physics_dt: f64,
     step_dt: f64,
     max_episode_steps: u32,
     weights: [f64; NUM_TERMS],
@@ -251,7 +250,6 @@ impl Go2VecEnv {
         };
         let (mut base_model, ids) = (go2.model, go2.ids);
         base_model.opt_mut().timestep = cfg.physics_dt;
-        let physics_dt = cfg.physics_dt;
         let step_dt = cfg.step_dt();
         let max_episode_steps = (cfg.episode_length_s / step_dt - 1e-9).ceil() as u32;
         let nq = usize::try_from(base_model.nq()).map_err(|e| e.to_string())?;
@@ -271,7 +269,6 @@ impl Go2VecEnv {
         let n = cfg.num_envs;
         let consts = Consts {
             cfg: cfg.clone(),
-            physics_dt,
             step_dt,
             max_episode_steps,
             weights: cfg.rewards.as_array(),

@@ -48,7 +48,7 @@ pub(super) fn physics_step(slot: &mut EnvSlot, c: &Consts, action: &[f32]) {
         }
         let in_history = k + CONTACT_HISTORY >= dec;
         let foot_now = history.record(d, ids, &c.geom_class, in_history);
-        contacts::advance_foot_timers(&mut slot.scalars, &foot_now, c.physics_dt);
+        contacts::advance_foot_timers(&mut slot.scalars, &foot_now, c.cfg.physics_dt);
     }
 
     slot.scalars.action = act;
