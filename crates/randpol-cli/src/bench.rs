@@ -1,12 +1,16 @@
 //! `randpol bench learn`: the learning phase of both paper presets on
 //! synthetic rollouts. `randpol bench env`: Go2 env steps per second against
-//! the bare physics floor.
+//! the bare physics floor, standing and walking. `randpol bench walk`: env
+//! steps and wall-clock until a preset's seeds walk.
 
 use anyhow::Result;
 use clap::Subcommand;
 use randpol_core::bench::{LearnBench, bench_learning_phase};
 
+use std::path::{Path, PathBuf};
+
 use crate::config::TrainConfig;
+use crate::train::ConfigSource;
 
 #[derive(Subcommand)]
 pub enum BenchCommand {
@@ -42,32 +46,258 @@ pub enum BenchCommand {
         /// Alternating env/floor blocks; the best of each counts.
         #[arg(long, default_value_t = 3)]
         rounds: usize,
+        /// What drives the robots: `zero` (the default pose, a standing
+        /// robot) and `policy` (the walking floor: --policy's actions,
+        /// replayed by the floor).
+        #[arg(long, value_delimiter = ',', default_value = "zero,policy")]
+        actions: Vec<String>,
+        /// The exported policy (`randpol export`'s folder) of the walking rows.
+        #[arg(long, default_value = "assets/policies/go2-flat-randpol/exported")]
+        policy: PathBuf,
         /// Print the rows as a JSON array instead of the table.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Train seeds of a preset until each meets the walking criterion (or
+    /// its runner.max_iterations ends) and report env steps, wall-clock
+    /// and env steps/s to walking. Rerunning resumes and skips walked seeds.
+    Walk {
+        #[command(flatten)]
+        source: ConfigSource,
+        #[arg(long, default_value_t = 3)]
+        seeds: u64,
+        #[arg(long, default_value_t = 1)]
+        first_seed: u64,
+        /// Parent folder of the seeds' runs (default runs/bench-walk-<preset>);
+        /// `walk.json` is written there too.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Print the JSON instead of the table.
         #[arg(long)]
         json: bool,
     },
 }
 
-/// Measures every (variant, envs, threads) row.
+/// One seed of `bench walk`.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct WalkRow {
+    pub seed: u64,
+    pub run_dir: PathBuf,
+    pub walked: bool,
+    /// Where it walked, or where it stopped.
+    pub iteration: u64,
+    pub env_steps: f64,
+    pub wall_clock_s: f64,
+    pub env_steps_per_s: f64,
+}
+
+/// The median of `v` (the mean of the middle two for an even count).
+fn median(mut v: Vec<f64>) -> Option<f64> {
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    Some(if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    })
+}
+
+fn bench_walk(
+    source: ConfigSource,
+    seeds: u64,
+    first_seed: u64,
+    out: Option<PathBuf>,
+    json: bool,
+) -> Result<i32> {
+    use crate::metrics::Metrics;
+    use crate::report::WalkingCriterion;
+    use randpol_core::log_keys::{ITERATION, TIME_ELAPSED, TOTAL_STEPS};
+    let name = source
+        .name()
+        .ok_or_else(|| anyhow::anyhow!("bench walk needs --preset or --config"))?;
+    let cfg = source.load(&[])?;
+    let Some(criterion) = WalkingCriterion::for_task(&cfg.task) else {
+        anyhow::bail!("bench walk: the walking criterion is defined for the Go2 tasks only");
+    };
+    let parent = out.unwrap_or_else(|| PathBuf::from(format!("runs/bench-walk-{name}")));
+    let code = crate::sweep::run(crate::sweep::SweepArgs {
+        source,
+        seeds,
+        first_seed,
+        out: Some(parent.clone()),
+        no_eval: true,
+        eval_episodes: 0,
+        log_interval: 10,
+        until_walking: true,
+    })?;
+    if code != 0 {
+        return Ok(code);
+    }
+    let mut rows = Vec::new();
+    for seed in first_seed..first_seed + seeds {
+        let dir = parent.join(format!("{name}-s{seed}"));
+        let m = Metrics::read(&dir.join("metrics.csv"))?;
+        let (walked, iteration, env_steps, secs) = match m.first_walking(&criterion) {
+            Some(p) => (true, p.iteration, p.env_steps, p.seconds),
+            None => (
+                false,
+                m.last(ITERATION).unwrap_or(0.0).round() as u64,
+                m.last(TOTAL_STEPS).unwrap_or(0.0),
+                m.last(TIME_ELAPSED).unwrap_or(0.0),
+            ),
+        };
+        rows.push(WalkRow {
+            seed,
+            run_dir: dir,
+            walked,
+            iteration,
+            env_steps,
+            wall_clock_s: secs,
+            env_steps_per_s: env_steps / secs.max(1e-9),
+        });
+    }
+    let walked: Vec<&WalkRow> = rows.iter().filter(|r| r.walked).collect();
+    let all_walked = walked.len() == rows.len();
+    // Medians over every seed only when each one walked: a seed that ran
+    // out of budget has no time to walking to take the median of.
+    let med = |f: fn(&WalkRow) -> f64| {
+        all_walked
+            .then(|| median(rows.iter().map(f).collect()))
+            .flatten()
+    };
+    let summary = serde_json::json!({
+        "preset": name,
+        "host": host_model(),
+        "threads": rayon::current_num_threads(),
+        "criterion": {
+            "lin_vel_x_max": criterion.lin_vel_x_max,
+            "ang_vel_z_max": criterion.ang_vel_z_max,
+            "min_tracking": criterion.min_tracking,
+            "max_falls": criterion.max_falls,
+        },
+        "seeds": rows,
+        "walked": walked.len(),
+        "median_env_steps": med(|r| r.env_steps),
+        "median_wall_clock_s": med(|r| r.wall_clock_s),
+        "median_env_steps_per_s": med(|r| r.env_steps_per_s),
+    });
+    let text = serde_json::to_string_pretty(&summary)?;
+    randpol_core::checkpoint::write_atomic(&parent.join("walk.json"), text.as_bytes())
+        .map_err(|e| anyhow::anyhow!("cannot write {}/walk.json: {e}", parent.display()))?;
+    if json {
+        println!("{text}");
+        return Ok(0);
+    }
+    println!();
+    println!(
+        "{name}: env steps and wall-clock to the walking criterion ({}; {} threads)",
+        host_model(),
+        rayon::current_num_threads()
+    );
+    println!();
+    println!("| seed | walked | iteration | env steps | wall-clock s | env steps/s |");
+    println!("|---|---|---|---|---|---|");
+    for r in &rows {
+        println!(
+            "| {} | {} | {} | {:.0} | {:.1} | {:.0} |",
+            r.seed,
+            if r.walked { "yes" } else { "no (budget ended)" },
+            r.iteration,
+            r.env_steps,
+            r.wall_clock_s,
+            r.env_steps_per_s
+        );
+    }
+    match (med(|r| r.env_steps), med(|r| r.wall_clock_s)) {
+        (Some(steps), Some(secs)) => println!(
+            "| median | {}/{} | | {steps:.0} | {secs:.1} | {:.0} |",
+            walked.len(),
+            rows.len(),
+            med(|r| r.env_steps_per_s).unwrap_or(0.0)
+        ),
+        _ => println!("| median | {}/{} | | - | - | - |", walked.len(), rows.len()),
+    }
+    println!();
+    println!("written: {}", parent.join("walk.json").display());
+    Ok(0)
+}
+
+/// The CPU model `lscpu` would name (from /proc/cpuinfo), for timings.
+fn host_model() -> String {
+    std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|t| {
+            t.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split_once(':'))
+                .map(|(_, v)| v.trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown CPU".into())
+}
+
+/// The walking rows' driver: the exported policy on every env's
+/// observation row, one row at a time (tract's graph takes `[1, 45]`).
+struct ExportedPolicy {
+    onnx: randpol_deploy::OnnxPolicy,
+}
+
+impl ExportedPolicy {
+    fn load(dir: &Path) -> Result<Self> {
+        let deploy = randpol_go2_sdk::deploy_file::DeployConfig::load(dir.join("deploy.toml"))
+            .map_err(|e| anyhow::anyhow!("--policy: {e}"))?;
+        let onnx =
+            randpol_deploy::OnnxPolicy::load(dir.join("policy.onnx"), deploy.observation.dim)
+                .map_err(|e| anyhow::anyhow!("--policy: {e}"))?;
+        Ok(Self { onnx })
+    }
+
+    fn act(&mut self, obs: &[f32], actions: &mut [f32]) -> Result<(), String> {
+        use randpol_deploy::Policy;
+        let d = self.onnx.obs_dim();
+        for (o, a) in obs.chunks(d).zip(actions.chunks_mut(12)) {
+            self.onnx.act(o, a).map_err(|e| e.to_string())?;
+        }
+        Ok(())
+    }
+}
+
+/// Measures every (variant, envs, threads, actions) row.
+#[allow(clippy::too_many_arguments)]
 fn bench_env(
     variants: &[String],
     envs: &[usize],
     threads: &[usize],
     steps: usize,
     rounds: usize,
+    actions: &[String],
+    policy: &Path,
     json: bool,
 ) -> Result<()> {
     use randpol_go2::{Go2TaskConfig, TaskVariant};
+    for a in actions {
+        if a != "zero" && a != "policy" {
+            anyhow::bail!("--actions: unknown driver {a:?} (allowed: zero, policy)");
+        }
+    }
+    let mut exported = if actions.iter().any(|a| a == "policy") {
+        Some(ExportedPolicy::load(policy)?)
+    } else {
+        None
+    };
     let mut rows = Vec::new();
     if !json {
         println!(
-            "Go2 env steps/s against the physics floor (zero actions, best of {rounds} blocks)"
+            "Go2 env steps/s against the physics floor (best of {rounds} blocks; zero: the default pose; policy: {})",
+            policy.display()
         );
         println!();
         println!(
-            "| variant | envs | threads | env steps/s | floor env steps/s | ratio | floor mj_step/s | base z env/floor | contacts env/floor |"
+            "| variant | actions | envs | threads | env steps/s | floor env steps/s | ratio | floor mj_step/s | base z env/floor | contacts env/floor | floor contacts (mean) | floor solver iterations / mj_step |"
         );
-        println!("|---|---|---|---|---|---|---|---|---|");
+        println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
     }
     for v in variants {
         let variant = match v.as_str() {
@@ -89,25 +319,37 @@ fn bench_env(
                 } else {
                     (4096 * t / n).clamp(1, 64)
                 };
-                let r =
-                    randpol_go2::bench::measure(&cfg, steps, rounds).map_err(anyhow::Error::msg)?;
-                if !json {
-                    println!(
-                        "| {} | {} | {} | {:.0} | {:.0} | {:.3} | {:.0} | {:.3}/{:.3} | {:.1}/{:.1} |",
-                        r.variant,
-                        r.envs,
-                        r.threads,
-                        r.env_steps_per_s,
-                        r.floor_env_steps_per_s,
-                        r.ratio,
-                        r.floor_mj_steps_per_s,
-                        r.env_base_z,
-                        r.floor_base_z,
-                        r.env_contacts,
-                        r.floor_contacts
-                    );
+                for a in actions {
+                    let r = match (a.as_str(), exported.as_mut()) {
+                        ("policy", Some(p)) => {
+                            randpol_go2::bench::measure_walking(&cfg, steps, rounds, &mut |o, a| {
+                                p.act(o, a)
+                            })
+                        }
+                        _ => randpol_go2::bench::measure(&cfg, steps, rounds),
+                    }
+                    .map_err(anyhow::Error::msg)?;
+                    if !json {
+                        println!(
+                            "| {} | {} | {} | {} | {:.0} | {:.0} | {:.3} | {:.0} | {:.3}/{:.3} | {:.1}/{:.1} | {:.2} | {:.2} |",
+                            r.variant,
+                            r.actions,
+                            r.envs,
+                            r.threads,
+                            r.env_steps_per_s,
+                            r.floor_env_steps_per_s,
+                            r.ratio,
+                            r.floor_mj_steps_per_s,
+                            r.env_base_z,
+                            r.floor_base_z,
+                            r.env_contacts,
+                            r.floor_contacts,
+                            r.floor_mean_contacts,
+                            r.floor_solver_iterations
+                        );
+                    }
+                    rows.push(r);
                 }
-                rows.push(r);
             }
         }
     }
@@ -133,16 +375,28 @@ fn one(preset: &str, envs: usize, iterations: usize) -> Result<LearnBench> {
     .map_err(anyhow::Error::msg)
 }
 
-pub fn run(cmd: BenchCommand) -> Result<()> {
+pub fn run(cmd: BenchCommand) -> Result<i32> {
     match cmd {
+        BenchCommand::Walk {
+            source,
+            seeds,
+            first_seed,
+            out,
+            json,
+        } => bench_walk(source, seeds, first_seed, out, json),
         BenchCommand::Env {
             variants,
             envs,
             threads,
             steps,
             rounds,
+            actions,
+            policy,
             json,
-        } => bench_env(&variants, &envs, &threads, steps, rounds, json),
+        } => bench_env(
+            &variants, &envs, &threads, steps, rounds, &actions, &policy, json,
+        )
+        .map(|()| 0),
         BenchCommand::Learn {
             iterations,
             envs,
@@ -199,7 +453,19 @@ pub fn run(cmd: BenchCommand) -> Result<()> {
                     randpol.seconds_per_iter / ppo.seconds_per_iter
                 );
             }
-            Ok(())
+            Ok(0)
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::median;
+
+    #[test]
+    fn median_of_odd_and_even_counts() {
+        assert_eq!(median(vec![]), None);
+        assert_eq!(median(vec![3.0, 1.0, 2.0]), Some(2.0));
+        assert_eq!(median(vec![4.0, 1.0, 3.0, 2.0]), Some(2.5));
     }
 }

@@ -76,6 +76,20 @@ pub fn summary_block(
             log.learning_time
         ),
     );
+    let b = &log.collection;
+    if b.env_parts.threads > 0 {
+        // The collection line's parts, as `metrics.csv`'s Perf/*_time.
+        let parts: Vec<String> = b
+            .scalars(log.collection_time)
+            .into_iter()
+            .filter(|(k, _)| *k != randpol_core::log_keys::PERF_ENV_TIME)
+            .map(|(k, v)| {
+                let name = k.trim_start_matches("Perf/").trim_end_matches("_time");
+                format!("{name} {v:.3}s")
+            })
+            .collect();
+        field(&mut out, "Collection parts", &parts.join(", "));
+    }
     let u = &log.update;
     field(&mut out, "Mean action std", &format!("{:.4}", u.mean_std));
     field(&mut out, "Mean value loss", &format!("{:.4}", u.value_loss));

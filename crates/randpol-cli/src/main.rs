@@ -75,7 +75,7 @@ fn main() {
         Command::Deploy(args) => randpol_robot::deploy(&args).map(|_| 0),
         Command::Sim(args) => sim::run(args).map(|_| 0),
         Command::Sim2sim(args) => sim2sim::run(args).map(|()| 0),
-        Command::Bench { what } => bench::run(what).map(|()| 0),
+        Command::Bench { what } => bench::run(what),
     };
     match result {
         Ok(0) => {}

@@ -417,6 +417,35 @@ impl Metrics {
         Ok(m)
     }
 
+    /// No columns, no rows: what a run that has logged nothing reads as,
+    /// for [`Metrics::push_row`] to fill as it trains.
+    pub fn empty() -> Self {
+        Metrics {
+            columns: Vec::new(),
+            rows: Vec::new(),
+        }
+    }
+
+    /// Appends one row as `randpol train` logs it (`(column, value)`); a
+    /// new column is added, with empty cells in the earlier rows.
+    pub fn push_row(&mut self, row: &[(String, f64)]) {
+        for (k, _) in row {
+            if self.column(k).is_none() {
+                self.columns.push(k.clone());
+                for r in &mut self.rows {
+                    r.push(None);
+                }
+            }
+        }
+        let mut cells = vec![None; self.columns.len()];
+        for (k, v) in row {
+            if let Some(c) = self.column(k) {
+                cells[c] = Some(*v);
+            }
+        }
+        self.rows.push(cells);
+    }
+
     fn column(&self, name: &str) -> Option<usize> {
         self.columns.iter().position(|c| c == name)
     }

@@ -33,6 +33,23 @@ pub struct SweepArgs {
     pub eval_episodes: usize,
     #[arg(long, default_value_t = 10)]
     pub log_interval: usize,
+    /// Stop each seed at the first iteration that meets the walking
+    /// criterion (`randpol train --until-walking`); such a seed counts as
+    /// finished.
+    #[arg(long)]
+    pub until_walking: bool,
+}
+
+/// Whether the run in `dir` has met the walking criterion of its task.
+pub fn has_walked(dir: &std::path::Path) -> bool {
+    let (Ok(cfg), Ok(m)) = (
+        crate::config::TrainConfig::load(None, Some(&dir.join("config.toml")), &[]),
+        crate::metrics::Metrics::read(&dir.join("metrics.csv")),
+    ) else {
+        return false;
+    };
+    crate::report::WalkingCriterion::for_task(&cfg.task)
+        .is_some_and(|c| m.first_walking(&c).is_some())
 }
 
 /// Returns the process exit code: 0, or the interrupt code when a signal
@@ -56,7 +73,7 @@ pub fn run(args: SweepArgs) -> Result<i32> {
         let dir = parent.join(format!("{name}-s{seed}"));
         let mut outcome = Outcome::Completed;
         match newest_readable_checkpoint(&dir).0.map(|(it, _)| it) {
-            Some(it) if it >= max_it => {
+            Some(it) if it >= max_it || (args.until_walking && has_walked(&dir)) => {
                 println!(
                     "sweep: seed {seed} already finished ({}), skipping",
                     dir.display()
@@ -79,6 +96,7 @@ pub fn run(args: SweepArgs) -> Result<i32> {
                     out: None,
                     resume: Some(dir.clone()),
                     log_interval: args.log_interval,
+                    until_walking: args.until_walking,
                     stop_after: None,
                 })?;
             }
@@ -96,6 +114,7 @@ pub fn run(args: SweepArgs) -> Result<i32> {
                     out: Some(dir.clone()),
                     resume: None,
                     log_interval: args.log_interval,
+                    until_walking: args.until_walking,
                     stop_after: None,
                 })?;
             }

@@ -69,6 +69,12 @@ pub struct TrainArgs {
     /// Print a summary every this many iterations.
     #[arg(long, default_value_t = 10)]
     pub log_interval: usize,
+    /// Stop (with a checkpoint) at the first iteration that meets the
+    /// walking criterion (Go2 tasks: the command curriculum at its limits,
+    /// linear tracking at least 1.2 and falls under 5% over the last 100
+    /// episodes), or at runner.max_iterations if none does.
+    #[arg(long)]
+    pub until_walking: bool,
     /// Stop after this many iterations in this invocation (for tests and smoke runs).
     #[arg(long, hide = true)]
     pub stop_after: Option<usize>,
@@ -196,6 +202,9 @@ pub fn run(args: TrainArgs) -> Result<Outcome> {
             (cfg, dir, false)
         }
     };
+    if args.until_walking && crate::report::WalkingCriterion::for_task(&cfg.task).is_none() {
+        bail!("--until-walking: the walking criterion is defined for the Go2 tasks only");
+    }
     if cfg.runner.threads > 0 {
         // Ignored if the global pool already exists (tests running in one process).
         let _ = rayon::ThreadPoolBuilder::new()
@@ -292,6 +301,31 @@ fn train_runner<A: OnPolicyAlgorithm>(
     events
         .write_restart(runner.iteration as i64 + 1, tensorboard::unix_time())
         .with_context(|| format!("cannot write {}", events.path().display()))?;
+    // The rows so far, for the walking criterion, which pools the last
+    // 100 episodes over as many iterations as they take.
+    let mut walking = match args.until_walking {
+        false => None,
+        true => {
+            let Some(c) = crate::report::WalkingCriterion::for_task(&cfg.task) else {
+                bail!("--until-walking: the walking criterion is defined for the Go2 tasks only");
+            };
+            let path = run_dir.join("metrics.csv");
+            let rows = if runner.iteration > 0 {
+                crate::metrics::Metrics::read(&path)?
+            } else {
+                crate::metrics::Metrics::empty()
+            };
+            if let Some(p) = rows.first_walking(&c) {
+                println!(
+                    "{} already met the walking criterion at iteration {}",
+                    run_dir.display(),
+                    p.iteration
+                );
+                return Ok(Outcome::Completed);
+            }
+            Some((c, rows))
+        }
+    };
     let steps_per_iter = runner.steps_per_iteration();
     let max_it = cfg.runner.max_iterations;
     let elapsed_before = metrics.last(TIME_ELAPSED).unwrap_or(0.0);
@@ -318,10 +352,14 @@ fn train_runner<A: OnPolicyAlgorithm>(
         let elapsed = elapsed_before + start.elapsed().as_secs_f64();
         let r = row(&log, steps_per_iter, elapsed);
         metrics.push(&r)?;
+        let walked = walking.as_mut().is_some_and(|(c, rows)| {
+            rows.push_row(&r);
+            rows.first_walking(c).is_some()
+        });
         events
             .write_scalars(log.iteration as i64, tensorboard::unix_time(), &r[1..])
             .with_context(|| format!("cannot write {}", events.path().display()))?;
-        if log.iteration % cfg.runner.save_interval == 0 || log.iteration == max_it {
+        if log.iteration % cfg.runner.save_interval == 0 || log.iteration == max_it || walked {
             save(run_dir, &runner, config_text, &mut metrics, &mut events)?;
             last_saved = log.iteration;
         }
@@ -344,8 +382,14 @@ fn train_runner<A: OnPolicyAlgorithm>(
                 eta,
             ));
         }
+        if walked {
+            console.print(&format!(
+                "walking criterion met at iteration {} ({} env steps, {:.0} s)",
+                log.iteration, log.total_steps, elapsed
+            ));
+        }
         last_log = Some(log);
-        if args.stop_after.is_some_and(|n| done_here >= n) {
+        if walked || args.stop_after.is_some_and(|n| done_here >= n) {
             break;
         }
     }

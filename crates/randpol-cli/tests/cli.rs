@@ -350,6 +350,110 @@ fn a_resume_past_a_lost_tail_logs_those_iterations_again_identically() {
 }
 
 #[test]
+fn bench_env_measures_the_standing_and_the_walking_floor() {
+    let policy = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../assets/policies/go2-flat-randpol/exported"
+    );
+    let (ok, out, err) = randpol(&[
+        "bench",
+        "env",
+        "--variants",
+        "flat",
+        "--envs",
+        "8",
+        "--threads",
+        "1",
+        "--steps",
+        "4",
+        "--rounds",
+        "1",
+        "--policy",
+        policy,
+        "--json",
+    ]);
+    assert!(ok, "{err}");
+    let rows: Vec<serde_json::Value> = serde_json::from_str(&out).unwrap();
+    let actions: Vec<&str> = rows
+        .iter()
+        .map(|r| r["actions"].as_str().unwrap())
+        .collect();
+    assert_eq!(actions, ["zero", "policy"]);
+    for r in &rows {
+        for k in [
+            "env_steps_per_s",
+            "floor_env_steps_per_s",
+            "floor_solver_iterations",
+            "floor_mean_contacts",
+        ] {
+            assert!(r[k].as_f64().unwrap() > 0.0, "{k}: {r}");
+        }
+    }
+    let (ok, _, err) = randpol(&["bench", "env", "--actions", "random", "--envs", "8"]);
+    assert!(!ok);
+    assert!(err.contains("--actions") && err.contains("random"), "{err}");
+    let (ok, _, err) = randpol(&["bench", "env", "--policy", "/nonexistent", "--envs", "8"]);
+    assert!(!ok);
+    assert!(
+        err.contains("--policy") && err.contains("/nonexistent"),
+        "{err}"
+    );
+}
+
+/// `bench walk` through its whole path on a budget too small to walk: the
+/// seeds train (`sweep --until-walking`), the table says they did not walk,
+/// `walk.json` holds them; a rerun skips the finished seeds.
+#[test]
+fn bench_walk_reports_seeds_that_ran_out_of_budget() {
+    let dir = common::temp_dir("walk");
+    let out = dir.join("walk");
+    let args = [
+        "bench",
+        "walk",
+        "--preset",
+        "go2-flat-randpol",
+        "--seeds",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        "task.num_envs=8",
+        "--set",
+        "runner.max_iterations=1",
+        "--set",
+        "algorithm.num_steps_per_env=4",
+    ];
+    let (ok, stdout, err) = randpol(&args);
+    assert!(ok, "{err}");
+    assert!(
+        stdout.contains("| 1 | no (budget ended) | 1 | 32 |"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("| median | 0/2 |"), "{stdout}");
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("walk.json")).unwrap()).unwrap();
+    assert_eq!(v["walked"], 0);
+    assert_eq!(v["seeds"].as_array().unwrap().len(), 2);
+    assert!(v["median_env_steps"].is_null());
+    let (ok, stdout, err) = randpol(&args);
+    assert!(ok, "{err}");
+    assert!(stdout.contains("already finished"), "{stdout}");
+    // Pendulum has no walking criterion.
+    let pendulum = dir.join("pendulum");
+    let (ok, _, err) = randpol(&[
+        "train",
+        "--preset",
+        "pendulum-ppo",
+        "--until-walking",
+        "--out",
+        pendulum.to_str().unwrap(),
+    ]);
+    assert!(!ok);
+    assert!(err.contains("--until-walking"), "{err}");
+    assert!(!pendulum.exists());
+}
+
+#[test]
 fn bench_learn_prints_the_json_fields() {
     let (ok, out, err) = randpol(&[
         "bench",
@@ -395,6 +499,28 @@ fn the_flat_go2_task_trains_end_to_end_on_mujoco() {
     let csv = std::fs::read_to_string(out.join("metrics.csv")).unwrap();
     let header = csv.lines().next().unwrap();
     assert!(header.contains("Curriculum/lin_vel_x_max"), "{header}");
+    // The collection breakdown: the env's parts add up to its time, and
+    // with the act and runner parts to the collection time.
+    let m = randpol::metrics::Metrics::read(&out.join("metrics.csv")).unwrap();
+    let last = |k: &str| m.last(k).unwrap_or_else(|| panic!("no {k} in {header}"));
+    let env_parts: f64 = [
+        "Perf/physics_time",
+        "Perf/rewards_time",
+        "Perf/resets_time",
+        "Perf/observations_time",
+        "Perf/serial_time",
+        "Perf/idle_time",
+    ]
+    .iter()
+    .map(|k| last(k))
+    .sum();
+    assert!(last("Perf/physics_time") > 0.0);
+    assert!(
+        (env_parts - last("Perf/env_time")).abs() < 1e-9,
+        "{env_parts}"
+    );
+    let collection = last("Perf/act_time") + last("Perf/env_time") + last("Perf/runner_time");
+    assert!((collection - last("Perf/collection_time")).abs() < 1e-9);
     // The paper presets name the rough variant: a tiny run on the terrain
     // logs the terrain curriculum.
     let rough = dir.join("rough");

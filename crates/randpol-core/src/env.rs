@@ -154,6 +154,42 @@ impl EpisodeExtras {
     }
 }
 
+/// Where an env's steps spent their time since the last
+/// [`VecEnv::drain_timings`], for the collection breakdown in
+/// `metrics.csv` (`Perf/*_time`).
+///
+/// The parts are per-env work summed over envs (CPU-seconds inside the
+/// parallel passes); divided by `threads` they are the wall-clock the pool
+/// would need with no idle worker, so the gap to the step's wall-clock is
+/// idle and scheduling time.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StepTimings {
+    /// Physics: the decimation loop (control law and simulator steps).
+    pub physics: f64,
+    /// Rewards, terminations and the other reads of the new state.
+    pub rewards: f64,
+    /// Resets of finished episodes (state, randomization draws, commands).
+    pub resets: f64,
+    /// Command timers, pushes and writing the observations.
+    pub observations: f64,
+    /// Wall-clock of the serial work between the parallel passes (episode
+    /// logs, curricula).
+    pub serial_wall: f64,
+    /// Workers of the parallel passes (0: the env reports no breakdown).
+    pub threads: usize,
+}
+
+impl StepTimings {
+    /// The parts' sum divided by the workers: the parallel passes' wall-clock
+    /// with every worker busy.
+    pub fn busy_wall(&self) -> f64 {
+        if self.threads == 0 {
+            return 0.0;
+        }
+        (self.physics + self.rewards + self.resets + self.observations) / self.threads as f64
+    }
+}
+
 /// Shapes of a task, known before any env is built.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct EnvSpec {
@@ -186,6 +222,12 @@ pub trait VecEnv: Send {
 
     /// Moves the extras logged since the last call into `out`.
     fn drain_extras(&mut self, out: &mut EpisodeExtras);
+
+    /// Moves the step timings summed since the last call out; an env that
+    /// does not measure them returns the default (no breakdown).
+    fn drain_timings(&mut self) -> StepTimings {
+        StepTimings::default()
+    }
 
     /// Complete state (physics, counters, RNG) for bit-identical resume.
     fn save_state(&self) -> serde_json::Value;

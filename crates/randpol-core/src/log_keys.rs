@@ -22,6 +22,23 @@ pub const PERF_LEARNING_TIME: &str = "Perf/learning_time";
 /// The returns' share of [`PERF_LEARNING_TIME`].
 pub const PERF_RETURNS_TIME: &str = "Perf/returns_time";
 pub const PERF_TOTAL_FPS: &str = "Perf/total_fps";
+/// The collection time broken down (seconds per iteration; they sum to
+/// [`PERF_COLLECTION_TIME`]): the policy's forward passes, and the runner's
+/// own work (normalizers, checks, storage); the env's parts follow.
+pub const PERF_ACT_TIME: &str = "Perf/act_time";
+pub const PERF_RUNNER_TIME: &str = "Perf/runner_time";
+/// The env's step as wall-clock shares: its per-env parts' work divided by
+/// the workers ([`crate::env::StepTimings`]), its serial pass, and the rest
+/// of its wall-clock (workers idle or waiting on the slowest chunk).
+pub const PERF_PHYSICS_TIME: &str = "Perf/physics_time";
+pub const PERF_REWARDS_TIME: &str = "Perf/rewards_time";
+pub const PERF_RESETS_TIME: &str = "Perf/resets_time";
+pub const PERF_OBSERVATIONS_TIME: &str = "Perf/observations_time";
+pub const PERF_SERIAL_TIME: &str = "Perf/serial_time";
+pub const PERF_IDLE_TIME: &str = "Perf/idle_time";
+/// The env's steps alone (its wall-clock, all parts), for env steps/s
+/// against `randpol bench env`'s floor.
+pub const PERF_ENV_TIME: &str = "Perf/env_time";
 /// Mean return of the last 100 finished episodes.
 pub const TRAIN_MEAN_REWARD: &str = "Train/mean_reward";
 pub const TRAIN_MEAN_EPISODE_LENGTH: &str = "Train/mean_episode_length";

@@ -8,7 +8,7 @@
 
 use crate::algo::{ActorCritic, OnPolicyAlgorithm, Ppo, UpdateStats};
 use crate::config::{AlgorithmConfig, CriticObs, ModelConfig};
-use crate::env::{EpisodeExtras, VecEnv};
+use crate::env::{EpisodeExtras, StepTimings, VecEnv};
 use crate::normalizer::EmpiricalNormalizer;
 use crate::rng::env_seed;
 use serde::{Deserialize, Serialize};
@@ -91,6 +91,51 @@ impl EpisodeStats {
     }
 }
 
+/// One iteration's collection time by part (seconds), to tell how much of
+/// it the physics takes and how much is lost around it.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct CollectionBreakdown {
+    /// The algorithm's `act` (policy and value forward passes, sampling).
+    pub act: f64,
+    /// Wall-clock inside `VecEnv::step`.
+    pub env: f64,
+    /// The env's own breakdown of `env` (all zero if it has none).
+    pub env_parts: StepTimings,
+}
+
+impl CollectionBreakdown {
+    /// `(key, seconds)` rows; with the env's parts, `physics + rewards +
+    /// resets + observations + serial + idle = env`, and `act + env +
+    /// runner = collection_time`.
+    pub fn scalars(&self, collection_time: f64) -> Vec<(&'static str, f64)> {
+        use crate::log_keys::*;
+        let mut v = vec![
+            (PERF_ACT_TIME, self.act),
+            (PERF_ENV_TIME, self.env),
+            (
+                PERF_RUNNER_TIME,
+                (collection_time - self.act - self.env).max(0.0),
+            ),
+        ];
+        let p = &self.env_parts;
+        if p.threads > 0 {
+            let t = p.threads as f64;
+            v.extend([
+                (PERF_PHYSICS_TIME, p.physics / t),
+                (PERF_REWARDS_TIME, p.rewards / t),
+                (PERF_RESETS_TIME, p.resets / t),
+                (PERF_OBSERVATIONS_TIME, p.observations / t),
+                (PERF_SERIAL_TIME, p.serial_wall),
+                (
+                    PERF_IDLE_TIME,
+                    (self.env - p.serial_wall - p.busy_wall()).max(0.0),
+                ),
+            ]);
+        }
+        v
+    }
+}
+
 /// What one iteration produced, for the console, CSV and TensorBoard.
 #[derive(Debug, Clone, Default)]
 pub struct IterationLog {
@@ -103,6 +148,8 @@ pub struct IterationLog {
     /// GAE; `learning_time - returns_time` is the learning time as the
     /// RANDPOL authors count it (critic fit and policy update only).
     pub returns_time: f64,
+    /// Where `collection_time` went.
+    pub collection: CollectionBreakdown,
     pub update: UpdateStats,
     pub mean_reward: Option<f64>,
     pub mean_episode_length: Option<f64>,
@@ -133,6 +180,12 @@ impl IterationLog {
                 steps_per_iteration as f64 / (self.collection_time + self.learning_time).max(1e-12),
             ),
         ];
+        v.extend(
+            self.collection
+                .scalars(self.collection_time)
+                .into_iter()
+                .map(|(k, x)| (k.to_string(), x)),
+        );
         if self.update.natural_learning_rate > 0.0 {
             v.push((
                 LOSS_NATURAL_LEARNING_RATE.into(),
@@ -292,13 +345,20 @@ impl<A: OnPolicyAlgorithm> OnPolicyRunner<A> {
     }
 
     /// Steps every env `num_steps_per_env` times, the algorithm acting.
-    pub fn collect(&mut self) -> Result<(), String> {
+    pub fn collect(&mut self) -> Result<CollectionBreakdown, String> {
         let spec = self.env.spec();
         let (n, od) = (spec.num_envs, spec.obs_dim);
         let num_steps = self.algo_cfg.num_steps_per_env;
+        let mut parts = CollectionBreakdown::default();
+        // Parts from before this collection (a reset, say) are not its own.
+        self.env.drain_timings();
         for t in 0..num_steps {
+            let t0 = Instant::now();
             let actions = self.algo.act(&self.obs_n, &self.critic_n, t);
+            let t1 = Instant::now();
             self.env.step(actions);
+            parts.act += (t1 - t0).as_secs_f64();
+            parts.env += t1.elapsed().as_secs_f64();
             let buf = self.env.buffers();
             if let Some(e) = buf.rewards.iter().position(|r| !r.is_finite()) {
                 return Err(format!(
@@ -322,7 +382,8 @@ impl<A: OnPolicyAlgorithm> OnPolicyRunner<A> {
             self.env.drain_extras(&mut self.extras);
         }
         self.total_steps += (num_steps * n) as u64;
-        Ok(())
+        parts.env_parts = self.env.drain_timings();
+        Ok(parts)
     }
 
     /// The bootstrap value pass and GAE over the collected rollout.
@@ -341,7 +402,7 @@ impl<A: OnPolicyAlgorithm> OnPolicyRunner<A> {
         let start = Instant::now();
         self.extras.clear();
         let finished_before = self.episodes.finished;
-        self.collect()?;
+        let collection = self.collect()?;
         let collection_time = start.elapsed().as_secs_f64();
         let learn_start = Instant::now();
         self.compute_returns();
@@ -355,6 +416,7 @@ impl<A: OnPolicyAlgorithm> OnPolicyRunner<A> {
             collection_time,
             learning_time,
             returns_time,
+            collection,
             update,
             mean_reward: self.episodes.mean_return(),
             mean_episode_length: self.episodes.mean_length(),
@@ -369,5 +431,71 @@ impl<A: OnPolicyAlgorithm> OnPolicyRunner<A> {
 
     pub fn model_mut(&mut self) -> &mut dyn ActorCritic {
         self.algo.model_mut()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::log_keys::*;
+
+    /// 2 workers; 1.0 s inside the env of a 1.5 s collection: the parts
+    /// (2 x 0.6 + 0.2 + 0.1 + 0.1 CPU-s over 2 workers = 0.8 s busy, 0.05 s
+    /// serial) leave 0.15 s idle, and 1.5 - 0.3 - 1.0 = 0.2 s is the runner's.
+    #[test]
+    fn the_collection_parts_add_up_to_its_time() {
+        let b = CollectionBreakdown {
+            act: 0.3,
+            env: 1.0,
+            env_parts: StepTimings {
+                physics: 1.2,
+                rewards: 0.2,
+                resets: 0.1,
+                observations: 0.1,
+                serial_wall: 0.05,
+                threads: 2,
+            },
+        };
+        let v: std::collections::BTreeMap<_, _> = b.scalars(1.5).into_iter().collect();
+        let want = [
+            (PERF_ACT_TIME, 0.3),
+            (PERF_ENV_TIME, 1.0),
+            (PERF_RUNNER_TIME, 0.2),
+            (PERF_PHYSICS_TIME, 0.6),
+            (PERF_REWARDS_TIME, 0.1),
+            (PERF_RESETS_TIME, 0.05),
+            (PERF_OBSERVATIONS_TIME, 0.05),
+            (PERF_SERIAL_TIME, 0.05),
+            (PERF_IDLE_TIME, 0.15),
+        ];
+        assert_eq!(v.len(), want.len());
+        for (k, x) in want {
+            assert!((v[k] - x).abs() < 1e-12, "{k}: {} != {x}", v[k]);
+        }
+        let parts: f64 = [
+            PERF_PHYSICS_TIME,
+            PERF_REWARDS_TIME,
+            PERF_RESETS_TIME,
+            PERF_OBSERVATIONS_TIME,
+            PERF_SERIAL_TIME,
+            PERF_IDLE_TIME,
+        ]
+        .iter()
+        .map(|k| v[k])
+        .sum();
+        assert!((parts - v[PERF_ENV_TIME]).abs() < 1e-12);
+        assert!((v[PERF_ACT_TIME] + v[PERF_ENV_TIME] + v[PERF_RUNNER_TIME] - 1.5).abs() < 1e-12);
+    }
+
+    /// An env without a breakdown logs the runner's three parts only.
+    #[test]
+    fn an_env_without_timings_logs_act_env_and_runner() {
+        let b = CollectionBreakdown {
+            act: 0.1,
+            env: 0.2,
+            env_parts: StepTimings::default(),
+        };
+        let keys: Vec<_> = b.scalars(0.4).into_iter().map(|(k, _)| k).collect();
+        assert_eq!(keys, [PERF_ACT_TIME, PERF_ENV_TIME, PERF_RUNNER_TIME]);
     }
 }

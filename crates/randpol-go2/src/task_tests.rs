@@ -992,3 +992,46 @@ fn feet_lift_and_land_under_a_gait() {
         "{longest_air:?}"
     );
 }
+
+// ---------------------------------------------------------------- timings
+
+/// The step timings cover the parts of the steps since the last drain:
+/// each part is positive once envs have stepped and reset, the parts'
+/// busy wall-clock fits inside the steps' own wall-clock (per-env work is
+/// measured on its worker, inside the pass), and a drain empties them.
+#[test]
+fn step_timings_fit_inside_the_steps_and_drain_to_zero() {
+    let cfg = Go2TaskConfig {
+        threads: 2,
+        ..quiet(8)
+    };
+    let mut env = Go2VecEnv::new(&cfg).unwrap();
+    env.reset(3, true);
+    env.drain_timings();
+    // Actions far off the default pose make the robots fall, so resets happen.
+    let actions = vec![3.0f32; 8 * ACTION_DIM];
+    let start = std::time::Instant::now();
+    for _ in 0..60 {
+        env.step(&actions);
+    }
+    let wall = start.elapsed().as_secs_f64();
+    let t = env.drain_timings();
+    assert_eq!(t.threads, 2);
+    for (name, x) in [
+        ("physics", t.physics),
+        ("rewards", t.rewards),
+        ("resets", t.resets),
+        ("observations", t.observations),
+        ("serial", t.serial_wall),
+    ] {
+        assert!(x > 0.0, "{name} is {x}");
+    }
+    assert!(t.physics > t.rewards, "{t:?}");
+    assert!(t.busy_wall() + t.serial_wall <= wall, "{t:?} in {wall} s");
+    let again = env.drain_timings();
+    assert_eq!(
+        again.physics + again.rewards + again.resets + again.observations,
+        0.0
+    );
+    assert_eq!(again.serial_wall, 0.0);
+}

@@ -112,3 +112,44 @@ fn default_out_dir_is_the_common_parent() {
         cwd.join("runs/report")
     );
 }
+
+/// `--until-walking` builds its rows with `push_row` as training logs
+/// them, the first row with fewer columns (no episode ended yet): the
+/// criterion must land on the same iteration as on the parsed file.
+#[test]
+fn rows_pushed_one_by_one_meet_the_criterion_where_the_file_does() {
+    let c = WalkingCriterion {
+        lin_vel_x_max: 1.0,
+        ang_vel_z_max: 1.0,
+        min_tracking: 1.2,
+        max_falls: 0.05,
+    };
+    let keys = [
+        "iteration",
+        "total_steps",
+        "time_elapsed",
+        "Train/episodes",
+        "Episode_Reward/track_lin_vel_xy",
+        "Episode_Termination/time_out",
+        "Curriculum/lin_vel_x_max",
+        "Curriculum/ang_vel_z_max",
+    ];
+    let rows = [
+        vec![1.0, 100.0, 10.0],
+        vec![2.0, 200.0, 20.0, 50.0, 1.4, 1.0, 1.0, 1.0],
+        vec![3.0, 300.0, 30.0, 80.0, 1.1, 0.95, 1.0, 1.0],
+        vec![4.0, 400.0, 40.0, 60.0, 1.5, 1.0, 1.0, 1.0],
+    ];
+    let mut m = Metrics::empty();
+    let mut met = Vec::new();
+    for r in &rows {
+        let row: Vec<(String, f64)> = keys.iter().map(|k| k.to_string()).zip(r.clone()).collect();
+        m.push_row(&row);
+        met.push(m.first_walking(&c).map(|p| p.iteration));
+    }
+    // Row 1 has no episodes yet; row 2's 50 are all there is (tracking
+    // 1.4, no falls), so iteration 2 walks and stays the first.
+    assert_eq!(met, [None, Some(2), Some(2), Some(2)]);
+    assert_eq!(m.num_rows(), 4);
+    assert_eq!(m.last("Train/episodes"), Some(60.0));
+}

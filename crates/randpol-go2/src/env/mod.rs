@@ -81,7 +81,7 @@ use std::sync::Arc;
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use randpol_core::env::{EnvSpec, EpisodeExtras, StepBuffers, VecEnv};
+use randpol_core::env::{EnvSpec, EpisodeExtras, StepBuffers, StepTimings, VecEnv};
 use rayon::prelude::*;
 
 use randpol_terrain::{TerrainCurriculum, TerrainMap};
@@ -210,6 +210,18 @@ struct EnvSlot {
     standing: bool,
     scalars: EnvScalars,
     out: StepOutcome,
+    /// This env's share of the step timings since the last drain (not
+    /// state: a resume starts them at zero).
+    work: StepWork,
+}
+
+/// Seconds one env spent in each part of its steps.
+#[derive(Debug, Clone, Copy, Default)]
+struct StepWork {
+    physics: f64,
+    rewards: f64,
+    resets: f64,
+    observations: f64,
 }
 
 /// The Go2 velocity-tracking task, on a plane or on the paper's terrain.
@@ -232,6 +244,8 @@ pub struct Go2VecEnv {
     common_step: u64,
     curriculum_pending: bool,
     logs: Logs,
+    /// Wall-clock of the serial passes since the last drain.
+    serial_wall: f64,
 }
 
 impl Go2VecEnv {
@@ -290,6 +304,7 @@ impl Go2VecEnv {
                 standing: false,
                 scalars: EnvScalars::default(),
                 out: StepOutcome::default(),
+                work: StepWork::default(),
             })
             .collect();
         let mut env = Self {
@@ -307,6 +322,7 @@ impl Go2VecEnv {
             common_step: 0,
             curriculum_pending: false,
             logs: Logs::default(),
+            serial_wall: 0.0,
         };
         env.reset(0, false);
         Ok(env)
@@ -433,7 +449,9 @@ impl Go2VecEnv {
             .zip(actions.par_chunks(ACTION_DIM))
             .with_min_len(min_chunk)
             .for_each(|(slot, a)| physics_step(slot, c, a));
+        let serial = std::time::Instant::now();
         self.collect();
+        self.serial_wall += serial.elapsed().as_secs_f64();
         let c = &self.consts;
         let ranges = self.ranges;
         self.envs
@@ -442,10 +460,14 @@ impl Go2VecEnv {
             .zip(self.buffers.critic_obs.par_chunks_mut(CRITIC_OBS_DIM))
             .with_min_len(min_chunk)
             .for_each(|((slot, o), co)| {
+                let t0 = std::time::Instant::now();
                 if slot.out.done {
                     reset_slot(slot, c, &ranges);
                 }
+                let t1 = std::time::Instant::now();
                 finish_step(slot, c, &ranges, o, co);
+                slot.work.resets += (t1 - t0).as_secs_f64();
+                slot.work.observations += t1.elapsed().as_secs_f64();
             });
         self.logs.add_command_periods(&mut self.envs);
     }
@@ -535,6 +557,22 @@ impl VecEnv for Go2VecEnv {
             out.set(crate::log_keys::TERRAIN_LEVELS, tc.mean_level());
         }
         self.logs = Logs::default();
+    }
+
+    fn drain_timings(&mut self) -> StepTimings {
+        let mut t = StepTimings {
+            serial_wall: std::mem::take(&mut self.serial_wall),
+            threads: self.pool.current_num_threads().max(1),
+            ..Default::default()
+        };
+        for slot in &mut self.envs {
+            let w = std::mem::take(&mut slot.work);
+            t.physics += w.physics;
+            t.rewards += w.rewards;
+            t.resets += w.resets;
+            t.observations += w.observations;
+        }
+        t
     }
 
     fn save_state(&self) -> serde_json::Value {

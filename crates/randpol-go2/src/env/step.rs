@@ -15,6 +15,7 @@ use crate::{DEFAULT_POSE, NUM_JOINTS};
 /// The physics pass of one env: returns after the step's rewards and
 /// termination flags are in `slot.out`.
 pub(super) fn physics_step(slot: &mut EnvSlot, c: &Consts, action: &[f32]) {
+    let start = std::time::Instant::now();
     let ids = &c.ids;
     let prev_action = slot.scalars.action;
     let mut act = [0.0; NUM_JOINTS];
@@ -51,6 +52,8 @@ pub(super) fn physics_step(slot: &mut EnvSlot, c: &Consts, action: &[f32]) {
         contacts::advance_foot_timers(&mut slot.scalars, &foot_now, c.cfg.physics_dt);
     }
 
+    let physics_done = std::time::Instant::now();
+    slot.work.physics += (physics_done - start).as_secs_f64();
     slot.scalars.action = act;
     slot.elapsed += 1;
     slot.scalars.episode_steps += 1.0;
@@ -110,6 +113,7 @@ pub(super) fn physics_step(slot: &mut EnvSlot, c: &Consts, action: &[f32]) {
     );
     out.done = out.causes.any();
     slot.out = out;
+    slot.work.rewards += physics_done.elapsed().as_secs_f64();
 }
 
 /// Starts a new episode in `slot`: pose, joint velocities, commands, timers.
