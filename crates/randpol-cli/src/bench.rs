@@ -257,7 +257,10 @@ impl ExportedPolicy {
     fn act(&mut self, obs: &[f32], actions: &mut [f32]) -> Result<(), String> {
         use randpol_deploy::Policy;
         let d = self.onnx.obs_dim();
-        for (o, a) in obs.chunks(d).zip(actions.chunks_mut(12)) {
+        for (o, a) in obs
+            .chunks(d)
+            .zip(actions.chunks_mut(randpol_go2::NUM_JOINTS))
+        {
             self.onnx.act(o, a).map_err(|e| e.to_string())?;
         }
         Ok(())

@@ -202,9 +202,16 @@ pub fn run(args: TrainArgs) -> Result<Outcome> {
             (cfg, dir, false)
         }
     };
-    if args.until_walking && crate::report::WalkingCriterion::for_task(&cfg.task).is_none() {
-        bail!("--until-walking: the walking criterion is defined for the Go2 tasks only");
-    }
+    // Resolved before anything is written, so a task without a criterion
+    // leaves no run directory behind.
+    let walking = match args.until_walking {
+        false => None,
+        true => Some(
+            crate::report::WalkingCriterion::for_task(&cfg.task).context(
+                "--until-walking: the walking criterion is defined for the Go2 tasks only",
+            )?,
+        ),
+    };
     if cfg.runner.threads > 0 {
         // Ignored if the global pool already exists (tests running in one process).
         let _ = rayon::ThreadPoolBuilder::new()
@@ -233,7 +240,15 @@ pub fn run(args: TrainArgs) -> Result<Outcome> {
                 env,
             )
             .map_err(anyhow::Error::msg)?;
-            train_runner(runner, &cfg, &run_dir, resuming, &config_text, &args)
+            train_runner(
+                runner,
+                &cfg,
+                &run_dir,
+                resuming,
+                &config_text,
+                &args,
+                walking,
+            )
         }
     }
 }
@@ -247,6 +262,7 @@ fn train_runner<A: OnPolicyAlgorithm>(
     resuming: bool,
     config_text: &str,
     args: &TrainArgs,
+    walking: Option<crate::report::WalkingCriterion>,
 ) -> Result<Outcome> {
     if resuming {
         let mut loaded = false;
@@ -303,12 +319,9 @@ fn train_runner<A: OnPolicyAlgorithm>(
         .with_context(|| format!("cannot write {}", events.path().display()))?;
     // The rows so far, for the walking criterion, which pools the last
     // 100 episodes over as many iterations as they take.
-    let mut walking = match args.until_walking {
-        false => None,
-        true => {
-            let Some(c) = crate::report::WalkingCriterion::for_task(&cfg.task) else {
-                bail!("--until-walking: the walking criterion is defined for the Go2 tasks only");
-            };
+    let mut walking = match walking {
+        None => None,
+        Some(c) => {
             let path = run_dir.join("metrics.csv");
             let rows = if runner.iteration > 0 {
                 crate::metrics::Metrics::read(&path)?

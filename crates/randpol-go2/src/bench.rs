@@ -77,17 +77,91 @@ impl Load {
     }
 }
 
+/// The workers a measurement of `cfg` runs on (`threads = 0`: rayon's default).
+fn worker_threads(cfg: &Go2TaskConfig) -> usize {
+    if cfg.threads == 0 {
+        rayon::current_num_threads()
+    } else {
+        cfg.threads
+    }
+}
+
+/// The floor itself, shared by both measurements: the env's models and
+/// ids, a PD law, and a pool of the measurement's workers.
+struct Floor {
+    pool: rayon::ThreadPool,
+    ids: crate::Go2Ids,
+    actuator: PdActuator,
+    decimation: usize,
+    min_len: usize,
+}
+
+impl Floor {
+    fn new(cfg: &Go2TaskConfig, env: &Go2VecEnv, actuator: PdActuator) -> Result<Self, String> {
+        let threads = worker_threads(cfg);
+        Ok(Floor {
+            pool: rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .map_err(|e| e.to_string())?,
+            ids: env.ids().clone(),
+            actuator,
+            decimation: cfg.decimation,
+            // The env's own split of the batch.
+            min_len: (cfg.num_envs / (4 * threads)).max(1),
+        })
+    }
+
+    /// `steps` env steps of every `datas[i]`, each `decimation` x (the PD
+    /// law toward `target(step, i)`, then `mj_step`) and nothing else.
+    /// Returns the env steps per second and the loads the solver saw.
+    fn run(
+        &self,
+        datas: &mut [MjData<std::sync::Arc<MjModel>>],
+        steps: usize,
+        target: impl Fn(usize, usize) -> [f64; NUM_JOINTS] + Sync,
+    ) -> (f64, Load) {
+        let (ids, actuator) = (&self.ids, &self.actuator);
+        let t = Instant::now();
+        let load = self.pool.install(|| {
+            let mut total = Load::default();
+            for step in 0..steps {
+                let l = datas
+                    .par_iter_mut()
+                    .enumerate()
+                    .with_min_len(self.min_len)
+                    .map(|(i, d)| {
+                        let target = target(step, i);
+                        let mut l = Load::default();
+                        for _ in 0..self.decimation {
+                            for (j, &tg) in target.iter().enumerate() {
+                                let q = d.qpos()[ids.joint_qpos_adr[j]];
+                                let qd = d.qvel()[ids.joint_dof_adr[j]];
+                                d.ctrl_mut()[ids.actuators[j]] = actuator.torque(j, tg, q, qd);
+                            }
+                            d.step();
+                            l.add(d);
+                        }
+                        l
+                    })
+                    .reduce(Load::default, Load::merge);
+                total = total.merge(l);
+            }
+            total
+        });
+        (
+            (datas.len() * steps) as f64 / t.elapsed().as_secs_f64(),
+            load,
+        )
+    }
+}
+
 /// Steps `cfg.num_envs` envs (zero actions: the default pose) on
 /// `cfg.threads` threads for `rounds` alternating blocks of `steps` env
 /// steps and of floor steps, and keeps the best block of each: noise on a
 /// shared machine then hits both sides alike.
 pub fn measure(cfg: &Go2TaskConfig, steps: usize, rounds: usize) -> Result<Throughput, String> {
     let envs = cfg.num_envs;
-    let threads = if cfg.threads == 0 {
-        rayon::current_num_threads()
-    } else {
-        cfg.threads
-    };
     let mut env = Go2VecEnv::new(cfg)?;
     env.reset(1, true);
     let actions = vec![0.0f32; envs * NUM_JOINTS];
@@ -103,45 +177,9 @@ pub fn measure(cfg: &Go2TaskConfig, steps: usize, rounds: usize) -> Result<Throu
             Ok(d)
         })
         .collect::<Result<_, String>>()?;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| e.to_string())?;
-    let dec = cfg.decimation;
-    let ids = env.ids().clone();
     // The task's PD law and motor limits, without the torque-speed curve.
-    let actuator = PdActuator::new(cfg.kp, cfg.kd);
-    let min_len = (envs / (4 * threads)).max(1);
+    let floor = Floor::new(cfg, &env, PdActuator::new(cfg.kp, cfg.kd))?;
     let mut load = Load::default();
-    let mut floor_block = || {
-        let t = Instant::now();
-        let l = pool.install(|| {
-            let mut total = Load::default();
-            for _ in 0..steps {
-                let l = datas
-                    .par_iter_mut()
-                    .with_min_len(min_len)
-                    .map(|d| {
-                        let mut l = Load::default();
-                        for _ in 0..dec {
-                            for (i, &target) in DEFAULT_POSE.iter().enumerate() {
-                                let q = d.qpos()[ids.joint_qpos_adr[i]];
-                                let qd = d.qvel()[ids.joint_dof_adr[i]];
-                                d.ctrl_mut()[ids.actuators[i]] = actuator.torque(i, target, q, qd);
-                            }
-                            d.step();
-                            l.add(d);
-                        }
-                        l
-                    })
-                    .reduce(Load::default, Load::merge);
-                total = total.merge(l);
-            }
-            total
-        });
-        let rate = (envs * steps) as f64 / t.elapsed().as_secs_f64();
-        (rate, l)
-    };
     let (mut env_rate, mut floor_rate) = (0.0f64, 0.0f64);
     for _ in 0..rounds.max(1) {
         let t = Instant::now();
@@ -149,7 +187,7 @@ pub fn measure(cfg: &Go2TaskConfig, steps: usize, rounds: usize) -> Result<Throu
             env.step(&actions);
         }
         env_rate = env_rate.max((envs * steps) as f64 / t.elapsed().as_secs_f64());
-        let (rate, l) = floor_block();
+        let (rate, l) = floor.run(&mut datas, steps, |_, _| DEFAULT_POSE);
         floor_rate = floor_rate.max(rate);
         load = load.merge(l);
     }
@@ -182,11 +220,6 @@ pub fn measure_walking(
     c.ang_vel_z_init = c.ang_vel_z_limit;
     let cfg = &walking_cfg;
     let envs = cfg.num_envs;
-    let threads = if cfg.threads == 0 {
-        rayon::current_num_threads()
-    } else {
-        cfg.threads
-    };
     let mut env = Go2VecEnv::new(cfg)?;
     env.reset(1, true);
     let mut actions = vec![0.0f32; envs * NUM_JOINTS];
@@ -199,15 +232,8 @@ pub fn measure_walking(
     let mut datas: Vec<_> = (0..envs)
         .map(|i| MjData::new(env.shared_model(i)))
         .collect();
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| e.to_string())?;
-    let dec = cfg.decimation;
-    let ids = env.ids().clone();
-    let actuator = PdActuator::from_config(cfg);
+    let floor = Floor::new(cfg, &env, PdActuator::from_config(cfg))?;
     let scale = cfg.action_scale;
-    let min_len = (envs / (4 * threads)).max(1);
     let mut recorded = vec![0.0f32; steps * envs * NUM_JOINTS];
     let (mut env_rate, mut floor_rate) = (0.0f64, 0.0f64);
     let mut load = Load::default();
@@ -224,35 +250,12 @@ pub fn measure_walking(
             env_secs += t.elapsed().as_secs_f64();
         }
         env_rate = env_rate.max((envs * steps) as f64 / env_secs);
-        let t = Instant::now();
-        let l = pool.install(|| {
-            let mut total = Load::default();
-            for block in recorded.chunks(envs * NUM_JOINTS) {
-                let l = datas
-                    .par_iter_mut()
-                    .zip(block.par_chunks(NUM_JOINTS))
-                    .with_min_len(min_len)
-                    .map(|(d, a)| {
-                        let target: [f64; NUM_JOINTS] =
-                            std::array::from_fn(|i| scale * f64::from(a[i]) + DEFAULT_POSE[i]);
-                        let mut l = Load::default();
-                        for _ in 0..dec {
-                            for (i, &tg) in target.iter().enumerate() {
-                                let q = d.qpos()[ids.joint_qpos_adr[i]];
-                                let qd = d.qvel()[ids.joint_dof_adr[i]];
-                                d.ctrl_mut()[ids.actuators[i]] = actuator.torque(i, tg, q, qd);
-                            }
-                            d.step();
-                            l.add(d);
-                        }
-                        l
-                    })
-                    .reduce(Load::default, Load::merge);
-                total = total.merge(l);
-            }
-            total
+        let recorded = &recorded;
+        let (rate, l) = floor.run(&mut datas, steps, |step, i| {
+            let a = &recorded[(step * envs + i) * NUM_JOINTS..][..NUM_JOINTS];
+            std::array::from_fn(|j| scale * f64::from(a[j]) + DEFAULT_POSE[j])
         });
-        floor_rate = floor_rate.max((envs * steps) as f64 / t.elapsed().as_secs_f64());
+        floor_rate = floor_rate.max(rate);
         load = load.merge(l);
     }
     Ok(row(cfg, &env, &datas, env_rate, floor_rate, load, "policy"))
@@ -279,11 +282,7 @@ fn row(
     Throughput {
         variant: format!("{:?}", cfg.variant).to_lowercase(),
         envs,
-        threads: if cfg.threads == 0 {
-            rayon::current_num_threads()
-        } else {
-            cfg.threads
-        },
+        threads: worker_threads(cfg),
         env_steps_per_s: env_rate,
         floor_env_steps_per_s: floor_rate,
         ratio: env_rate / floor_rate,
