@@ -54,6 +54,11 @@ pub enum BenchCommand {
         /// The exported policy (`randpol export`'s folder) of the walking rows.
         #[arg(long, default_value = "assets/policies/go2-flat-randpol/exported")]
         policy: PathBuf,
+        /// Leg-joint dry friction (N m, `task.joint_frictionloss`) to
+        /// measure at, each a row: 0.2 is the model's, 0 removes the
+        /// solver's 12 friction rows.
+        #[arg(long, value_delimiter = ',', default_value = "0.2")]
+        joint_frictionloss: Vec<f64>,
         /// Print the rows as a JSON array instead of the table.
         #[arg(long)]
         json: bool,
@@ -277,6 +282,7 @@ fn bench_env(
     rounds: usize,
     actions: &[String],
     policy: &Path,
+    frictionloss: &[f64],
     json: bool,
 ) -> Result<()> {
     use randpol_go2::{Go2TaskConfig, TaskVariant};
@@ -298,9 +304,9 @@ fn bench_env(
         );
         println!();
         println!(
-            "| variant | actions | envs | threads | env steps/s | floor env steps/s | ratio | floor mj_step/s | base z env/floor | contacts env/floor | floor contacts (mean) | floor solver iterations / mj_step |"
+            "| variant | actions | joint frictionloss | envs | threads | env steps/s | floor env steps/s | ratio | floor mj_step/s | base z env/floor | contacts env/floor | floor contacts (mean) | floor solver iterations / mj_step |"
         );
-        println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
+        println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     }
     for v in variants {
         let variant = match v.as_str() {
@@ -309,11 +315,15 @@ fn bench_env(
             other => anyhow::bail!("--variants: unknown variant {other:?} (allowed: flat, rough)"),
         };
         for &n in envs {
-            for &t in threads {
+            for (&t, &fl) in threads
+                .iter()
+                .flat_map(|t| frictionloss.iter().map(move |f| (t, f)))
+            {
                 let cfg = Go2TaskConfig {
                     num_envs: n,
                     threads: t,
                     variant,
+                    joint_frictionloss: fl,
                     ..Default::default()
                 };
                 // About 0.5 s of physics per block at ~8k env steps/s per thread.
@@ -334,9 +344,10 @@ fn bench_env(
                     .map_err(anyhow::Error::msg)?;
                     if !json {
                         println!(
-                            "| {} | {} | {} | {} | {:.0} | {:.0} | {:.3} | {:.0} | {:.3}/{:.3} | {:.1}/{:.1} | {:.2} | {:.2} |",
+                            "| {} | {} | {} | {} | {} | {:.0} | {:.0} | {:.3} | {:.0} | {:.3}/{:.3} | {:.1}/{:.1} | {:.2} | {:.2} |",
                             r.variant,
                             r.actions,
+                            r.joint_frictionloss,
                             r.envs,
                             r.threads,
                             r.env_steps_per_s,
@@ -395,9 +406,18 @@ pub fn run(cmd: BenchCommand) -> Result<i32> {
             rounds,
             actions,
             policy,
+            joint_frictionloss,
             json,
         } => bench_env(
-            &variants, &envs, &threads, steps, rounds, &actions, &policy, json,
+            &variants,
+            &envs,
+            &threads,
+            steps,
+            rounds,
+            &actions,
+            &policy,
+            &joint_frictionloss,
+            json,
         )
         .map(|()| 0),
         BenchCommand::Learn {

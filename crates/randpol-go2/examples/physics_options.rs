@@ -14,7 +14,8 @@
 //! cargo run --release -p randpol-go2 --example physics_options -- 'cone="elliptic" impratio="100"'
 //! ```
 //! Each argument is a set of `<option>` attributes (timestep 0.005 is
-//! always added); without arguments a fixed list is compared.
+//! always added), or text edits of the shipped MJCF as `OLD=>NEW` (several
+//! joined by `;;`); without arguments a fixed list is compared.
 
 use std::f64::consts::PI;
 use std::time::Instant;
@@ -56,6 +57,19 @@ fn with_options(attrs: &str) -> String {
         &GO2_XML[..start],
         &GO2_XML[end..]
     )
+}
+
+/// The shipped MJCF with text edits `OLD=>NEW`, several joined by `;;`.
+fn with_edits(edits: &str) -> String {
+    let mut xml = GO2_XML.to_string();
+    for edit in edits.split(";;") {
+        let (old, new) = edit
+            .split_once("=>")
+            .unwrap_or_else(|| panic!("{edit}: expected OLD=>NEW"));
+        assert!(xml.contains(old), "{old}: not in the MJCF");
+        xml = xml.replace(old, new);
+    }
+    xml
 }
 
 fn report(label: &str, xml: &str) {
@@ -152,6 +166,10 @@ fn main() {
         }
     } else {
         for attrs in &args {
+            if attrs.contains("=>") {
+                report(attrs, &with_edits(attrs));
+                continue;
+            }
             let label = if attrs.is_empty() {
                 "MuJoCo defaults"
             } else {

@@ -27,6 +27,8 @@ use crate::{DEFAULT_POSE, Go2TaskConfig, Go2VecEnv, NUM_JOINTS};
 #[derive(Debug, Clone, Serialize)]
 pub struct Throughput {
     pub variant: String,
+    /// The leg joints' dry friction (N m) the row ran with.
+    pub joint_frictionloss: f64,
     pub envs: usize,
     pub threads: usize,
     pub env_steps_per_s: f64,
@@ -281,6 +283,7 @@ fn row(
     let steps = load.steps.max(1.0);
     Throughput {
         variant: format!("{:?}", cfg.variant).to_lowercase(),
+        joint_frictionloss: cfg.joint_frictionloss,
         envs,
         threads: worker_threads(cfg),
         env_steps_per_s: env_rate,

@@ -41,6 +41,14 @@ pub struct Go2TaskConfig {
     pub physics_dt: f64,
     /// Physics steps per policy step.
     pub decimation: usize,
+    /// Dry friction of each leg joint (N m), MuJoCo's `frictionloss`; the
+    /// model's own is 0.2 (unitree_mujoco's value). Every joint with it
+    /// adds one row to the constraint solver, 12 rows beside about 11 of a
+    /// walking robot's foot contacts, so 0 (Isaac Lab's Go2, whose
+    /// actuator friction is zero) takes 0.6 of the time per `mj_step` and
+    /// changes the standing height by 0.5 mm and an open-loop trot's speed
+    /// by 0.02 m/s (docs/performance.md, "Lowering the floor").
+    pub joint_frictionloss: f64,
     /// Joint target = `action_scale * a + default pose`.
     pub action_scale: f64,
     /// PD stiffness (N m / rad), applied at every physics step.
@@ -76,6 +84,7 @@ impl Default for Go2TaskConfig {
             episode_length_s: 20.0,
             physics_dt: crate::model::PHYSICS_DT,
             decimation: 4,
+            joint_frictionloss: crate::model::JOINT_FRICTIONLOSS,
             action_scale: 0.25,
             kp: 25.0,
             kd: 0.5,
@@ -301,6 +310,13 @@ impl Go2TaskConfig {
         }
         if self.decimation == 0 {
             return Err("go2 config: decimation must be at least 1".into());
+        }
+        finite("joint_frictionloss", self.joint_frictionloss)?;
+        if self.joint_frictionloss < 0.0 {
+            return Err(format!(
+                "go2 config: joint_frictionloss = {} must be >= 0 (N m)",
+                self.joint_frictionloss
+            ));
         }
         finite("action_scale", self.action_scale)?;
         for (k, v) in [("kp", self.kp), ("kd", self.kd)] {

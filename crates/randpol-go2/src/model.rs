@@ -26,6 +26,10 @@ use mujoco_rs::prelude::*;
 /// (a test checks it against the compiled model).
 pub const PHYSICS_DT: f64 = 0.005;
 
+/// The leg joints' `frictionloss` in `assets/go2.xml` (N m); a test checks
+/// it against the compiled model.
+pub const JOINT_FRICTIONLOSS: f64 = 0.2;
+
 pub const GO2_XML: &str = include_str!("../assets/go2.xml");
 
 /// Actuated joints.

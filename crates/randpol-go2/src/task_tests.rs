@@ -1035,3 +1035,34 @@ fn step_timings_fit_inside_the_steps_and_drain_to_zero() {
     );
     assert_eq!(again.serial_wall, 0.0);
 }
+
+/// `joint_frictionloss` reaches every env's model (buckets included), only
+/// on the leg joints, and a negative value is refused by name.
+#[test]
+fn joint_frictionloss_sets_every_env_model() {
+    let mut cfg = Go2TaskConfig {
+        num_envs: 4,
+        threads: 1,
+        joint_frictionloss: 0.0,
+        ..Default::default()
+    };
+    let env = Go2VecEnv::new(&cfg).unwrap();
+    for i in 0..4 {
+        let m = env.data(i).model();
+        for (dof, &f) in m.dof_frictionloss().iter().enumerate() {
+            assert_eq!(f, 0.0, "env {i} dof {dof}");
+        }
+    }
+    let shipped = Go2VecEnv::new(&quiet(2)).unwrap();
+    let m = shipped.data(1).model();
+    let legs: Vec<f64> = env
+        .ids()
+        .joint_dof_adr
+        .iter()
+        .map(|&d| m.dof_frictionloss()[d])
+        .collect();
+    assert_eq!(legs, vec![0.2; NUM_JOINTS]);
+    cfg.joint_frictionloss = -0.1;
+    let err = Go2VecEnv::new(&cfg).err().unwrap();
+    assert!(err.contains("joint_frictionloss"), "{err}");
+}

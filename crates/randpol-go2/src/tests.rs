@@ -290,3 +290,14 @@ fn physics_dt_constant_matches_the_model() {
     let m = crate::Go2Model::load().unwrap();
     assert_eq!(m.model.opt().timestep, crate::model::PHYSICS_DT);
 }
+
+#[test]
+fn joint_frictionloss_constant_matches_the_model() {
+    let m = crate::Go2Model::load().unwrap();
+    for &dof in &m.ids.joint_dof_adr {
+        assert_eq!(
+            m.model.dof_frictionloss()[dof],
+            crate::model::JOINT_FRICTIONLOSS
+        );
+    }
+}

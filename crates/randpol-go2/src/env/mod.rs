@@ -264,6 +264,9 @@ impl Go2VecEnv {
         };
         let (mut base_model, ids) = (go2.model, go2.ids);
         base_model.opt_mut().timestep = cfg.physics_dt;
+        for &dof in &ids.joint_dof_adr {
+            base_model.dof_frictionloss_mut()[dof] = cfg.joint_frictionloss;
+        }
         let step_dt = cfg.step_dt();
         let max_episode_steps = (cfg.episode_length_s / step_dt - 1e-9).ceil() as u32;
         let nq = usize::try_from(base_model.nq()).map_err(|e| e.to_string())?;

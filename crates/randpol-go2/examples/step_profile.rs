@@ -1,0 +1,124 @@
+//! Where one `mj_step` of the Go2 spends its time, by MuJoCo's own stage
+//! timers, for the shipped model and for edited variants of it.
+//!
+//! The load is the open-loop trot of `physics_options` (diagonal pairs in
+//! antiphase at 2 Hz, amplitude 0.3 rad, the task's PD law), single thread.
+//! MuJoCo only times its stages while `mjcb_time` is installed, so this
+//! example installs a monotonic clock there; the timers themselves cost a
+//! little, so compare the shares, and the steps/s of variants run together.
+//!
+//! ```text
+//! cargo run --release -p randpol-go2 --example step_profile
+//! cargo run --release -p randpol-go2 --example step_profile -- 'frictionloss="0.2"=>frictionloss="0"'
+//! ```
+//! Each argument is one variant: `OLD=>NEW` replaces every `OLD` in the
+//! MJCF text (several edits joined by `;;`).
+
+use std::f64::consts::PI;
+use std::sync::OnceLock;
+use std::time::Instant;
+
+use randpol_go2::mujoco_rs::mujoco_c::{self, mjtTimer};
+use randpol_go2::mujoco_rs::prelude::*;
+use randpol_go2::{DEFAULT_POSE, GO2_XML, Go2Ids, Go2Model, NUM_JOINTS, NUM_LEGS};
+
+static CLOCK: OnceLock<Instant> = OnceLock::new();
+
+/// MuJoCo's timer callback: microseconds since the first call.
+extern "C" fn now_us() -> f64 {
+    CLOCK.get_or_init(Instant::now).elapsed().as_secs_f64() * 1e6
+}
+
+fn pd_step(data: &mut MjData<&MjModel>, ids: &Go2Ids, target: &[f64; NUM_JOINTS]) {
+    let actuator = randpol_go2::env::PdActuator::new(25.0, 0.5);
+    for (i, &t) in target.iter().enumerate() {
+        let q = data.qpos()[ids.joint_qpos_adr[i]];
+        let qd = data.qvel()[ids.joint_dof_adr[i]];
+        data.ctrl_mut()[ids.actuators[i]] = actuator.torque(i, t, q, qd);
+    }
+    data.step();
+}
+
+fn trot_target(t: f64) -> [f64; NUM_JOINTS] {
+    let phase = (2.0 * PI * 2.0 * t).sin();
+    let mut target = DEFAULT_POSE;
+    for leg in 0..NUM_LEGS {
+        let s = if leg == 0 || leg == 3 { phase } else { -phase };
+        target[NUM_LEGS + leg] += 0.3 * s;
+        target[2 * NUM_LEGS + leg] -= 0.6 * s.max(0.0);
+    }
+    target
+}
+
+const STAGES: [(mjtTimer, &str); 12] = [
+    (mjtTimer::mjTIMER_POS_KINEMATICS, "kinematics"),
+    (mjtTimer::mjTIMER_POS_INERTIA, "inertia (CRB, factor)"),
+    (mjtTimer::mjTIMER_COL_BROAD, "collision broad"),
+    (mjtTimer::mjTIMER_COL_NARROW, "collision narrow"),
+    (mjtTimer::mjTIMER_POS_MAKE, "make constraints"),
+    (mjtTimer::mjTIMER_POS_PROJECT, "project constraints"),
+    (mjtTimer::mjTIMER_POSITION, "position (all)"),
+    (mjtTimer::mjTIMER_VELOCITY, "velocity"),
+    (mjtTimer::mjTIMER_ACTUATION, "actuation"),
+    (mjtTimer::mjTIMER_CONSTRAINT, "constraint solver"),
+    (mjtTimer::mjTIMER_ADVANCE, "advance (integrator)"),
+    (mjtTimer::mjTIMER_STEP, "step (all)"),
+];
+
+fn profile(label: &str, xml: &str) {
+    let go2 = Go2Model::from_xml_str(xml).unwrap_or_else(|e| panic!("{label}: {e}"));
+    let (m, ids) = (&go2.model, &go2.ids);
+    let mut d = MjData::new(m);
+    d.reset_keyframe(ids.home_key).unwrap();
+    for _ in 0..200 {
+        pd_step(&mut d, ids, &DEFAULT_POSE);
+    }
+    let x0 = d.qpos()[0];
+    // Zero the timers after the settling steps.
+    unsafe {
+        for t in d.ffi_mut().timer.iter_mut() {
+            t.duration = 0.0;
+            t.number = 0;
+        }
+    }
+    let (steps, mut iters, mut nefc) = (4000usize, 0usize, 0usize);
+    let clock = Instant::now();
+    for k in 0..steps {
+        pd_step(&mut d, ids, &trot_target(k as f64 * 0.005));
+        iters += d.solver_niter()[0] as usize;
+        nefc += d.ffi().nefc as usize;
+    }
+    let wall = clock.elapsed().as_secs_f64();
+    let timer = &d.ffi().timer;
+    let step_us = timer[mjtTimer::mjTIMER_STEP as usize].duration / steps as f64;
+    println!(
+        "{label}\n  {:.0} steps/s, {:.2} us per mj_step by its timer, vx {:+.2} m/s, {:.1} solver iterations, {:.1} constraint rows",
+        steps as f64 / wall,
+        step_us,
+        (d.qpos()[0] - x0) / (steps as f64 * 0.005),
+        iters as f64 / steps as f64,
+        nefc as f64 / steps as f64
+    );
+    for (stage, name) in STAGES {
+        let us = timer[stage as usize].duration / steps as f64;
+        println!("  {name:<24} {us:7.2} us  {:5.1}%", 100.0 * us / step_us);
+    }
+}
+
+fn main() {
+    unsafe {
+        mujoco_c::mjcb_time = Some(now_us);
+    }
+    profile("shipped (assets/go2.xml)", GO2_XML);
+    for arg in std::env::args().skip(1) {
+        let mut xml = GO2_XML.to_string();
+        for edit in arg.split(";;") {
+            let (old, new) = edit
+                .split_once("=>")
+                .unwrap_or_else(|| panic!("{edit}: expected OLD=>NEW"));
+            assert!(xml.contains(old), "{old}: not in the MJCF");
+            xml = xml.replace(old, new);
+        }
+        profile(&arg, &xml);
+    }
+}
