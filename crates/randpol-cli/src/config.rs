@@ -40,6 +40,10 @@ pub const PRESETS: &[(&str, &str)] = &[
         include_str!("../../../configs/go2-flat-randpol.toml"),
     ),
     (
+        "go2-flat-randpol-fast",
+        include_str!("../../../configs/go2-flat-randpol-fast.toml"),
+    ),
+    (
         "go2-flat-randpol-2ms",
         include_str!("../../../configs/go2-flat-randpol-2ms.toml"),
     ),

@@ -45,9 +45,9 @@ pub struct Go2TaskConfig {
     /// model's own is 0.2 (unitree_mujoco's value). Every joint with it
     /// adds one row to the constraint solver, 12 rows beside about 11 of a
     /// walking robot's foot contacts, so 0 (Isaac Lab's Go2, whose
-    /// actuator friction is zero) takes 0.6 of the time per `mj_step` and
-    /// changes the standing height by 0.5 mm and an open-loop trot's speed
-    /// by 0.02 m/s (docs/performance.md, "Lowering the floor").
+    /// actuator friction is zero) takes about 0.8 of the time per `mj_step`
+    /// and changes the standing height by 0.5 mm and an open-loop trot's
+    /// speed by 0.02 m/s (docs/performance.md, "Lowering the floor").
     pub joint_frictionloss: f64,
     /// Joint target = `action_scale * a + default pose`.
     pub action_scale: f64,

@@ -19,6 +19,18 @@ use rayon::prelude::*;
 /// block's input, output and gradient fit a 2 MB L2 together.
 pub const BLOCK_ROWS: usize = 256;
 
+/// Rows per forward block for `batch` rows on `threads` workers: at most
+/// [`BLOCK_ROWS`], and small enough that every worker gets two blocks. A
+/// collection step's batch is one row per env, so at 256 envs whole
+/// 256-row blocks left the second of two workers idle through the policy
+/// pass. Each row's result does not depend on the blocking.
+fn forward_block_rows(batch: usize, threads: usize) -> usize {
+    batch
+        .div_ceil(2 * threads.max(1))
+        .next_multiple_of(8)
+        .clamp(8, BLOCK_ROWS)
+}
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 struct LayerView {
     in_dim: usize,
@@ -80,6 +92,12 @@ pub struct MlpWorkspace {
     /// row-major right operand the forward product runs about 15% faster
     /// for the 512 -> 256 layer than through the `[out, in]` layout.
     w_t: Vec<Vec<f32>>,
+    /// The `[out, in]` weights `w_t` was transposed from. A forward pass
+    /// compares them (a sequential read) before transposing again (a
+    /// strided write): a frozen random-feature net never changes, and
+    /// between two updates every collection step reuses the same weights,
+    /// so the transpose runs once per update instead of once per step.
+    w_src: Vec<Vec<f32>>,
     /// The gradient with respect to the MLP input, when requested.
     pub d_input: Vec<f32>,
 }
@@ -215,6 +233,7 @@ impl Mlp {
                 .iter()
                 .map(|l| vec![0.0; l.in_dim * l.out_dim])
                 .collect(),
+            w_src: vec![Vec::new(); self.layers.len()],
             d_input: Vec::new(),
         }
     }
@@ -233,13 +252,23 @@ impl Mlp {
                 "workspace sized for a smaller batch"
             );
         }
-        for (v, wt) in self.layers.iter().zip(ws.w_t.iter_mut()) {
+        for ((v, wt), src) in self
+            .layers
+            .iter()
+            .zip(ws.w_t.iter_mut())
+            .zip(ws.w_src.iter_mut())
+        {
             let w = &params[v.w..v.w + v.in_dim * v.out_dim];
+            if src.as_slice() == w {
+                continue;
+            }
             for o in 0..v.out_dim {
                 for i in 0..v.in_dim {
                     wt[i * v.out_dim + o] = w[o * v.in_dim + i];
                 }
             }
+            src.clear();
+            src.extend_from_slice(w);
         }
         let w_t = &ws.w_t;
         let outs: Vec<RowsPtr> = ws
@@ -247,10 +276,11 @@ impl Mlp {
             .iter_mut()
             .map(|o| RowsPtr(o.as_mut_ptr()))
             .collect();
-        let n_blocks = batch.div_ceil(BLOCK_ROWS);
+        let block = forward_block_rows(batch, rayon::current_num_threads());
+        let n_blocks = batch.div_ceil(block);
         (0..n_blocks).into_par_iter().for_each(|blk| {
-            let lo = blk * BLOCK_ROWS;
-            let hi = (lo + BLOCK_ROWS).min(batch);
+            let lo = blk * block;
+            let hi = (lo + block).min(batch);
             let rows = hi - lo;
             for (l, v) in self.layers.iter().enumerate() {
                 // SAFETY: block `blk` alone touches rows [lo, hi) of every layer output.
@@ -749,5 +779,53 @@ mod tests {
         for (a, b) in ws.outs[1][..batch * 12].iter().zip(&want) {
             assert!((*a as f64 - b).abs() < 1e-4);
         }
+    }
+
+    #[test]
+    fn forward_blocks_give_every_worker_two() {
+        assert_eq!(forward_block_rows(256, 2), 64);
+        assert_eq!(forward_block_rows(1024, 2), 256);
+        assert_eq!(forward_block_rows(4096, 2), 256);
+        assert_eq!(forward_block_rows(100, 1), 56);
+        assert_eq!(forward_block_rows(3, 2), 8);
+        assert_eq!(forward_block_rows(0, 2), 8);
+    }
+
+    /// The cached transpose follows new weights, and the outputs do not
+    /// depend on the thread count (the blocking follows it).
+    #[test]
+    fn forward_sees_new_weights_and_ignores_the_thread_count() {
+        let dims = [45, 64, 12];
+        let batch = 256;
+        let mut layout = ParamLayout::default();
+        let mlp = Mlp::register(&mut layout, "net", &dims, Activation::Elu, false);
+        let mut params: Vec<f32> = (0..layout.total)
+            .map(|i| ((i * 37 % 101) as f32 - 50.0) * 0.002)
+            .collect();
+        let x: Vec<f32> = (0..batch * 45)
+            .map(|i| ((i * 13 % 17) as f32 - 8.0) * 0.1)
+            .collect();
+        let run = |threads: usize, params: &[f32], ws: &mut MlpWorkspace| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| mlp.forward(params, &x, batch, ws));
+            ws.outs[1][..batch * 12].to_vec()
+        };
+        let mut ws = mlp.workspace(batch);
+        let one = run(1, &params, &mut ws);
+        assert_eq!(run(2, &params, &mut ws), one);
+        for p in params.iter_mut() {
+            *p *= -1.5;
+        }
+        let changed = run(2, &params, &mut ws);
+        let p64: Vec<f64> = params.iter().map(|&v| v as f64).collect();
+        let x64: Vec<f64> = x.iter().map(|&v| v as f64).collect();
+        let want = forward_f64(&mlp, &p64, &x64, batch);
+        for (a, b) in changed.iter().zip(&want) {
+            assert!((*a as f64 - b).abs() < 1e-4, "{a} vs {b}");
+        }
+        assert_eq!(run(1, &params, &mut mlp.workspace(batch)), changed);
     }
 }
