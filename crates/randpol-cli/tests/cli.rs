@@ -370,15 +370,30 @@ fn bench_env_measures_the_standing_and_the_walking_floor() {
         "1",
         "--policy",
         policy,
+        "--joint-frictionloss",
+        "0.2,0",
         "--json",
     ]);
     assert!(ok, "{err}");
     let rows: Vec<serde_json::Value> = serde_json::from_str(&out).unwrap();
-    let actions: Vec<&str> = rows
+    let actions: Vec<(&str, f64)> = rows
         .iter()
-        .map(|r| r["actions"].as_str().unwrap())
+        .map(|r| {
+            (
+                r["actions"].as_str().unwrap(),
+                r["joint_frictionloss"].as_f64().unwrap(),
+            )
+        })
         .collect();
-    assert_eq!(actions, ["zero", "policy"]);
+    assert_eq!(
+        actions,
+        [
+            ("zero", 0.2),
+            ("policy", 0.2),
+            ("zero", 0.0),
+            ("policy", 0.0)
+        ]
+    );
     for r in &rows {
         for k in [
             "env_steps_per_s",
@@ -389,6 +404,21 @@ fn bench_env_measures_the_standing_and_the_walking_floor() {
             assert!(r[k].as_f64().unwrap() > 0.0, "{k}: {r}");
         }
     }
+    let (ok, _, err) = randpol(&[
+        "bench",
+        "env",
+        "--variants",
+        "flat",
+        "--envs",
+        "8",
+        "--threads",
+        "1",
+        "--actions",
+        "zero",
+        "--joint-frictionloss=-0.5",
+    ]);
+    assert!(!ok);
+    assert!(err.contains("joint_frictionloss"), "{err}");
     let (ok, _, err) = randpol(&["bench", "env", "--actions", "random", "--envs", "8"]);
     assert!(!ok);
     assert!(err.contains("--actions") && err.contains("random"), "{err}");
