@@ -79,6 +79,7 @@ fn preset_names_run_on_fixed_axes() {
         "-lambda1",
         "-mlp-critic",
         "-2ms",
+        "-fast",
     ];
     for (name, _) in PRESETS {
         if let Some(algo) = name.strip_prefix("pendulum-") {
