@@ -14,40 +14,22 @@
 //! Each argument is one variant: `OLD=>NEW` replaces every `OLD` in the
 //! MJCF text (several edits joined by `;;`).
 
-use std::f64::consts::PI;
 use std::sync::OnceLock;
 use std::time::Instant;
 
 use randpol_go2::mujoco_rs::mujoco_c::{self, mjtTimer};
 use randpol_go2::mujoco_rs::prelude::*;
-use randpol_go2::{DEFAULT_POSE, GO2_XML, Go2Ids, Go2Model, NUM_JOINTS, NUM_LEGS};
+use randpol_go2::{DEFAULT_POSE, GO2_XML, Go2Model};
+
+#[path = "support/trot.rs"]
+mod trot;
+use trot::{pd_step, trot_target, with_edits};
 
 static CLOCK: OnceLock<Instant> = OnceLock::new();
 
 /// MuJoCo's timer callback: microseconds since the first call.
 extern "C" fn now_us() -> f64 {
     CLOCK.get_or_init(Instant::now).elapsed().as_secs_f64() * 1e6
-}
-
-fn pd_step(data: &mut MjData<&MjModel>, ids: &Go2Ids, target: &[f64; NUM_JOINTS]) {
-    let actuator = randpol_go2::env::PdActuator::new(25.0, 0.5);
-    for (i, &t) in target.iter().enumerate() {
-        let q = data.qpos()[ids.joint_qpos_adr[i]];
-        let qd = data.qvel()[ids.joint_dof_adr[i]];
-        data.ctrl_mut()[ids.actuators[i]] = actuator.torque(i, t, q, qd);
-    }
-    data.step();
-}
-
-fn trot_target(t: f64) -> [f64; NUM_JOINTS] {
-    let phase = (2.0 * PI * 2.0 * t).sin();
-    let mut target = DEFAULT_POSE;
-    for leg in 0..NUM_LEGS {
-        let s = if leg == 0 || leg == 3 { phase } else { -phase };
-        target[NUM_LEGS + leg] += 0.3 * s;
-        target[2 * NUM_LEGS + leg] -= 0.6 * s.max(0.0);
-    }
-    target
 }
 
 const STAGES: [(mjtTimer, &str); 12] = [
@@ -84,7 +66,7 @@ fn profile(label: &str, xml: &str) {
     let (steps, mut iters, mut nefc) = (4000usize, 0usize, 0usize);
     let clock = Instant::now();
     for k in 0..steps {
-        pd_step(&mut d, ids, &trot_target(k as f64 * 0.005));
+        pd_step(&mut d, ids, &trot_target(k as f64 * 0.005, 2.0, 0.3));
         iters += d.solver_niter()[0] as usize;
         nefc += d.ffi().nefc as usize;
     }
@@ -111,14 +93,6 @@ fn main() {
     }
     profile("shipped (assets/go2.xml)", GO2_XML);
     for arg in std::env::args().skip(1) {
-        let mut xml = GO2_XML.to_string();
-        for edit in arg.split(";;") {
-            let (old, new) = edit
-                .split_once("=>")
-                .unwrap_or_else(|| panic!("{edit}: expected OLD=>NEW"));
-            assert!(xml.contains(old), "{old}: not in the MJCF");
-            xml = xml.replace(old, new);
-        }
-        profile(&arg, &xml);
+        profile(&arg, &with_edits(&arg));
     }
 }
