@@ -9,6 +9,7 @@ pub mod eval;
 pub mod export;
 pub mod interrupt;
 pub mod metrics;
+pub mod play;
 pub mod report;
 pub mod sim;
 pub mod sim2sim;

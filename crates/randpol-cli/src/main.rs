@@ -7,7 +7,7 @@
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
-use randpol::{bench, eval, export, group_thousands, report, sim, sim2sim, sweep, train};
+use randpol::{bench, eval, export, group_thousands, play, report, sim, sim2sim, sweep, train};
 
 #[derive(Parser)]
 #[command(
@@ -27,6 +27,9 @@ enum Command {
     /// Evaluate the deterministic policy of a run (or checkpoint) on the fixed
     /// protocol; prints Table I's metrics and writes eval.json.
     Eval(eval::EvalArgs),
+    /// Watch the deterministic policy walk: a command timeline, headless
+    /// video (MP4, GIF, PNG) with velocity arrows and an overlay.
+    Play(play::PlayArgs),
     /// Write the deterministic policy as ONNX (and, for the Go2, its deploy file).
     Export(export::ExportArgs),
     /// Print trainable and total parameter counts of a preset or config.
@@ -69,6 +72,7 @@ fn main() {
         Command::Train(args) => train::run(args).map(train::Outcome::exit_code),
         Command::Eval(args) => eval::run(args).map(|_| 0),
         Command::Export(args) => export::run(args).map(|_| 0),
+        Command::Play(args) => play::run(args).map(|_| 0),
         Command::Params(source) => params(&source).map(|()| 0),
         Command::Report(args) => report::run(args).map(|()| 0),
         Command::Sweep(args) => sweep::run(args),

@@ -45,6 +45,29 @@
   <option timestep="0.005" integrator="implicitfast" cone="pyramidal" impratio="100"
           solver="Newton"/>
 
+  <!--
+    What only the pictures use (randpol play, randpol bench render); none of
+    it reaches the physics. offwidth/offheight bound the offscreen frame
+    (1280x720 at most). No shadow maps and plain 1-sample rendering: on
+    Mesa's software GL (llvmpipe) on 2 cores, shadows and 4x multisampling
+    cost more than the whole rest of a frame (docs/rendering.md).
+  -->
+  <visual>
+    <global offwidth="1280" offheight="720" azimuth="150" elevation="-20"/>
+    <quality shadowsize="0" offsamples="0"/>
+    <headlight ambient="0.35 0.35 0.35" diffuse="0.55 0.55 0.55" specular="0.1 0.1 0.1"/>
+    <map znear="0.01" zfar="60"/>
+  </visual>
+
+  <asset>
+    <texture name="sky" type="skybox" builtin="gradient" rgb1="0.55 0.7 0.9" rgb2="0.92 0.95 1"
+             width="64" height="64"/>
+    <texture name="grid" type="2d" builtin="checker" rgb1="0.32 0.36 0.4" rgb2="0.42 0.46 0.5"
+             mark="edge" markrgb="0.6 0.63 0.66" width="256" height="256"/>
+    <material name="ground" texture="grid" texrepeat="2 2" texuniform="true"/>
+    <material name="go2_body" rgba="0.18 0.19 0.21 1"/>
+  </asset>
+
   <default>
     <default class="go2">
       <!--
@@ -74,7 +97,8 @@
         the standing height and blur foot-contact timing.
         friction 0.8 is a nominal value; domain randomization overrides it.
       -->
-      <geom contype="0" conaffinity="1" priority="1" condim="3" friction="0.8 0.005 0.0001"/>
+      <geom contype="0" conaffinity="1" priority="1" condim="3" friction="0.8 0.005 0.0001"
+            material="go2_body"/>
       <motor ctrlrange="-23.7 23.7"/>
       <site size="0.01"/>
 
@@ -115,7 +139,7 @@
 
   <worldbody>
     <!-- A plane needs no size for collisions; the 3rd value only spaces the grid. -->
-    <geom name="floor" type="plane" size="0 0 0.05" contype="1" conaffinity="0"/>
+    <geom name="floor" type="plane" size="0 0 0.05" contype="1" conaffinity="0" material="ground"/>
 
     <!-- Inertials are principal-axes (quat + diaginertia) as published. -->
     <body name="base" pos="0 0 0.445" childclass="go2">

@@ -89,24 +89,31 @@ fn font_candidates() -> Vec<PathBuf> {
         .collect()
 }
 
+/// The font file: the first of [`font_candidates`] that exists, or an
+/// error that names where it looked and how to get one. `randpol play`'s
+/// overlay uses it too.
+pub fn font_file() -> Result<PathBuf, String> {
+    let candidates = font_candidates();
+    candidates.iter().find(|p| p.is_file()).cloned().ok_or_else(|| {
+        let looked: Vec<String> = candidates.iter().map(|p| p.display().to_string()).collect();
+        format!(
+            "no font (looked for {}); run `make setup` (scripts/setup-fonts.sh) or set {FONT_ENV}=/path/to/font.ttf",
+            if looked.is_empty() {
+                "nothing: the executable's folder is unknown".into()
+            } else {
+                looked.join(", ")
+            }
+        )
+    })
+}
+
 /// Registers the figures' font with plotters, once per process.
 pub(super) fn ensure_font() -> Result<()> {
     static REGISTERED: OnceLock<Result<(), String>> = OnceLock::new();
     REGISTERED
         .get_or_init(|| {
-            let candidates = font_candidates();
-            let Some(path) = candidates.iter().find(|p| p.is_file()) else {
-                let looked: Vec<String> =
-                    candidates.iter().map(|p| p.display().to_string()).collect();
-                return Err(format!(
-                    "no font for the figures (looked for {}); run `make setup` (scripts/setup-fonts.sh) or set {FONT_ENV}=/path/to/font.ttf",
-                    if looked.is_empty() {
-                        "nothing: the executable's folder is unknown".into()
-                    } else {
-                        looked.join(", ")
-                    }
-                ));
-            };
+            let path = font_file().map_err(|e| format!("figures: {e}"))?;
+            let path = &path;
             let bytes =
                 std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
             // plotters keeps the font for the life of the process and wants

@@ -39,6 +39,7 @@ mod tables;
 mod tests;
 
 pub use crate::metrics::Metrics;
+pub use figures::font_file;
 pub use groups::*;
 pub use runs::*;
 pub use stats::*;

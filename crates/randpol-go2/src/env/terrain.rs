@@ -12,8 +12,7 @@ use crate::{GO2_XML, Go2Model, names};
 /// The heights are copied into `hfield_data` after compiling: as XML text
 /// they would be ~20 MB to parse.
 pub fn terrain_model(map: &TerrainMap) -> Result<Go2Model, String> {
-    const PLANE: &str =
-        r#"<geom name="floor" type="plane" size="0 0 0.05" contype="1" conaffinity="0"/>"#;
+    const PLANE: &str = r#"<geom name="floor" type="plane" size="0 0 0.05" contype="1" conaffinity="0" material="ground"/>"#;
     if !GO2_XML.contains(PLANE) {
         return Err("go2: the MJCF's floor geom changed; update terrain_model".into());
     }
@@ -21,7 +20,7 @@ pub fn terrain_model(map: &TerrainMap) -> Result<Go2Model, String> {
     let geom = hf.mjcf_geom(
         names::FLOOR_GEOM,
         "terrain",
-        r#"contype="1" conaffinity="0""#,
+        r#"contype="1" conaffinity="0" material="ground""#,
     );
     let xml = GO2_XML.replacen(PLANE, &geom, 1).replacen(
         "<worldbody>",

@@ -1,0 +1,511 @@
+//! `randpol play TARGET...`: the deterministic policy (the Gaussian's mean)
+//! walking the Go2 task on a command timeline, filmed.
+//!
+//! - TARGET is a run directory (its newest complete checkpoint), a
+//!   checkpoint file, or an export folder (`policy.onnx` + `deploy.toml`,
+//!   played on the default Go2 task, which its deploy file must describe).
+//! - `--video FILE` (repeatable): `.mp4` (H.264 via ffmpeg), `.gif`, or
+//!   `.png` (the first frame), rendered headless by MuJoCo's offscreen
+//!   renderer with a camera that follows the base, the commanded (green)
+//!   and measured (orange) base velocity as arrows, and a text overlay.
+//! - `--commands T:VX,VY,WZ;...`: the timeline; default the paper's
+//!   hardware protocol (0.25 to 1.0 m/s forward, then turns at 0.5 m/s).
+//! - Several targets, or `--envs N`, put several robots side by side
+//!   (`--grid`), each tile labelled.
+//! - Without `--video` it only prints the per-command table: mean measured
+//!   velocity against the command, and falls.
+//!
+//! The env is the task of the checkpoint's own config with the curriculum
+//! off, the command held by the timeline (no resampling, no standing envs),
+//! one episode as long as the timeline, randomization as trained unless
+//! `--no-randomization`. A fall resets the robot, as in training.
+
+use anyhow::{Context, Result, bail};
+use clap::{Args, ValueEnum};
+use randpol_core::checkpoint::InferencePolicy;
+use randpol_core::env::VecEnv;
+use randpol_go2::{Go2TaskConfig, Go2VecEnv, TaskVariant};
+use randpol_view::{
+    CommandTimeline, FrameInfo, Go2Renderer, Hud, RenderSettings, TileGrid, VideoWriter,
+};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use crate::eval::{checkpoint_config, checkpoint_policy, resolve};
+use crate::tasks::TaskConfig;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Terrain {
+    Flat,
+    Rough,
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct PlayArgs {
+    /// Run directories, checkpoint files or export folders; several are
+    /// filmed side by side (with --grid).
+    #[arg(required = true)]
+    pub targets: Vec<PathBuf>,
+    /// Write the clip to FILE: .mp4, .gif, or .png (the first frame). Repeatable.
+    #[arg(long)]
+    pub video: Vec<PathBuf>,
+    /// The command timeline, `TIME:VX,VY,WZ;...` (s; m/s, m/s, rad/s in
+    /// the base frame), e.g. `0:0.5,0,0;5:1.0,0,0.5`. Default: the
+    /// hardware protocol (0.25, 0.5, 0.75, 1.0 m/s forward, then 0.5 m/s
+    /// turning at +0.5 and -0.5 rad/s).
+    #[arg(long)]
+    pub commands: Option<String>,
+    /// Seconds per command of the hardware protocol, and how long a
+    /// --commands timeline's last command holds.
+    #[arg(long, default_value_t = 8.0)]
+    pub segment_s: f64,
+    /// The terrain (default: the one the policy was trained on).
+    #[arg(long, value_enum)]
+    pub terrain: Option<Terrain>,
+    /// Switch off every randomization and the observation noise.
+    #[arg(long)]
+    pub no_randomization: bool,
+    /// Robots per target (different reset and randomization draws).
+    #[arg(long, default_value_t = 1)]
+    pub envs: usize,
+    /// Lay several robots out side by side, one tile each.
+    #[arg(long)]
+    pub grid: bool,
+    #[arg(long, default_value_t = 1000)]
+    pub seed: u64,
+    /// Frame size in pixels (per tile with --grid).
+    #[arg(long, default_value_t = 640)]
+    pub width: usize,
+    #[arg(long, default_value_t = 480)]
+    pub height: usize,
+    /// Frames per second: the policy's 50 Hz divided by a whole number.
+    #[arg(long, default_value_t = 50.0)]
+    pub fps: f64,
+    /// The camera, turning with the robot: follow (from behind its right
+    /// shoulder), side (its right), front, top.
+    #[arg(long, default_value = "follow")]
+    pub camera: String,
+}
+
+/// A camera preset: azimuth and elevation (deg) and distance (m).
+pub fn camera_settings(name: &str, width: usize, height: usize) -> Result<RenderSettings> {
+    // Azimuths relative to the heading: 0 looks along the robot's facing
+    // direction (from behind), 90 from its right side.
+    let (azimuth, elevation, distance) = match name {
+        "follow" => (60.0, -20.0, 1.7),
+        "side" => (90.0, -10.0, 1.8),
+        "front" => (180.0, -15.0, 1.6),
+        "top" => (0.0, -89.0, 2.2),
+        other => bail!("--camera: unknown camera {other:?} (allowed: follow, side, front, top)"),
+    };
+    Ok(RenderSettings {
+        width,
+        height,
+        azimuth,
+        elevation,
+        distance,
+        follow_heading: true,
+        ..Default::default()
+    })
+}
+
+/// The policy of one target.
+enum PlayPolicy {
+    Checkpoint(Box<InferencePolicy>),
+    Exported(Box<randpol_deploy::policy::OnnxPolicy>),
+}
+
+impl PlayPolicy {
+    fn act(&mut self, obs: &[f32], n: usize, actions: &mut [f32]) -> Result<()> {
+        match self {
+            PlayPolicy::Checkpoint(p) => p.mean_actions(obs, n, actions),
+            PlayPolicy::Exported(p) => {
+                use randpol_deploy::policy::Policy;
+                let d = p.obs_dim();
+                for (o, a) in obs
+                    .chunks(d)
+                    .zip(actions.chunks_mut(randpol_go2::NUM_JOINTS))
+                {
+                    p.act(o, a)
+                        .map_err(|e| anyhow::anyhow!("policy.onnx: {e}"))?;
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// One target: its name, task and policy.
+struct Loaded {
+    name: String,
+    task: Go2TaskConfig,
+    policy: PlayPolicy,
+}
+
+/// The export folder `dir` holds (itself or its `exported/`), if any.
+fn export_folder(dir: &Path) -> Option<PathBuf> {
+    [dir.to_path_buf(), dir.join("exported")]
+        .into_iter()
+        .find(|d| d.join("policy.onnx").is_file() && d.join("deploy.toml").is_file())
+}
+
+fn load_target(target: &Path, n: usize) -> Result<Loaded> {
+    let name = target
+        .file_name()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| target.display().to_string());
+    if target.is_dir()
+        && !target.join("checkpoints").is_dir()
+        && let Some(dir) = export_folder(target)
+    {
+        return load_export(&dir, name);
+    }
+    let (ckpt, _) = resolve(target)?;
+    let cfg = checkpoint_config(&ckpt)?;
+    let TaskConfig::Go2(task) = &cfg.task else {
+        bail!(
+            "{}: a checkpoint of another task (not the Go2); randpol play shows the Go2 task only",
+            ckpt.display()
+        );
+    };
+    let policy = checkpoint_policy(&ckpt, &cfg, n)?;
+    let name = format!("{name} (iteration {})", policy.iteration);
+    Ok(Loaded {
+        name,
+        task: (**task).clone(),
+        policy: PlayPolicy::Checkpoint(Box::new(policy)),
+    })
+}
+
+/// An export is played on the default Go2 task with its command limits; its
+/// deploy file must describe that task (gains, action scale, observation).
+fn load_export(dir: &Path, name: String) -> Result<Loaded> {
+    let deploy = randpol_go2_sdk::deploy_file::DeployConfig::load(dir.join("deploy.toml"))
+        .map_err(|e| anyhow::anyhow!("{}: {e}", dir.display()))?;
+    let mut task = Go2TaskConfig::default();
+    task.commands.lin_vel_x_limit = deploy.lin_vel_x;
+    task.commands.ang_vel_z_limit = deploy.ang_vel_z;
+    let expected = randpol_go2::deploy::deploy_config(&task, deploy.observation.normalizer_in_onnx);
+    if expected != deploy {
+        bail!(
+            "{}: its deploy.toml does not describe the default Go2 task (gains, action scale or \
+             observation differ), so play cannot rebuild the task it was trained on; play the run \
+             directory or checkpoint it was exported from",
+            dir.display()
+        );
+    }
+    let onnx =
+        randpol_deploy::policy::OnnxPolicy::load(dir.join("policy.onnx"), deploy.observation.dim)
+            .map_err(|e| anyhow::anyhow!("{}: {e}", dir.display()))?;
+    Ok(Loaded {
+        name: format!("{name} (export)"),
+        task,
+        policy: PlayPolicy::Exported(Box::new(onnx)),
+    })
+}
+
+/// The play env: `task` with the curriculum off, commands held by the
+/// caller, one episode as long as `duration_s`.
+pub fn play_env(
+    task: &Go2TaskConfig,
+    n: usize,
+    seed: u64,
+    no_randomization: bool,
+    terrain: Option<Terrain>,
+    duration_s: f64,
+) -> Result<Go2VecEnv> {
+    let mut t = task.clone();
+    t.num_envs = n;
+    t.threads = t.threads.min(n).max(1);
+    if let Some(v) = terrain {
+        t.variant = match v {
+            Terrain::Flat => TaskVariant::Flat,
+            Terrain::Rough => TaskVariant::Rough,
+        };
+    }
+    let c = &mut t.commands;
+    c.curriculum = false;
+    c.lin_vel_x_init = c.lin_vel_x_limit;
+    c.ang_vel_z_init = c.ang_vel_z_limit;
+    c.standing_fraction = 0.0;
+    t.episode_length_s = duration_s + 1.0;
+    c.resampling_time_s = t.episode_length_s + 1.0;
+    if no_randomization {
+        t.randomization.switch_off();
+        t.observation_noise = false;
+    }
+    let mut env = Go2VecEnv::new(&t).map_err(|e| anyhow::anyhow!("Go2 task: {e}"))?;
+    env.reset(seed, false);
+    Ok(env)
+}
+
+/// Per command of the timeline: what the robots did.
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct SegmentResult {
+    pub start_s: f64,
+    pub command: [f64; 3],
+    pub mean_vx: f64,
+    pub mean_vy: f64,
+    pub mean_wz: f64,
+    pub falls: usize,
+}
+
+/// What a play measured.
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct PlayResult {
+    pub segments: Vec<Vec<SegmentResult>>,
+    pub names: Vec<String>,
+    pub frames: usize,
+    pub simulate_s: f64,
+    pub render_s: f64,
+    pub encode_s: f64,
+    pub sim_time_s: f64,
+}
+
+struct Robot {
+    name: String,
+    env: Go2VecEnv,
+    policy: PlayPolicy,
+    actions: Vec<f32>,
+    renderer: Option<Go2Renderer>,
+    /// Per segment and env: sums of vx, vy, wz and the step count.
+    sums: Vec<Vec<[f64; 4]>>,
+    falls: Vec<usize>,
+}
+
+pub fn run(args: PlayArgs) -> Result<PlayResult> {
+    if args.envs == 0 {
+        bail!("--envs must be at least 1");
+    }
+    let timeline = match &args.commands {
+        Some(text) => CommandTimeline::parse(text, args.segment_s)?,
+        None => {
+            if !(args.segment_s.is_finite() && args.segment_s > 0.0) {
+                bail!("--segment-s must be positive, not {}", args.segment_s);
+            }
+            CommandTimeline::hardware(args.segment_s)
+        }
+    };
+    let tiles = args.targets.len() * args.envs;
+    if tiles > 1 && !args.grid && !args.video.is_empty() {
+        bail!(
+            "{tiles} robots ({} targets x --envs {}): add --grid to film them side by side",
+            args.targets.len(),
+            args.envs
+        );
+    }
+    let settings = camera_settings(&args.camera, args.width, args.height)?;
+    // Check the names before any work: a wrong extension fails now.
+    for v in &args.video {
+        randpol_view::VideoFormat::from_path(v)?;
+    }
+
+    let mut robots = Vec::new();
+    for t in &args.targets {
+        let l = load_target(t, args.envs)?;
+        let env = play_env(
+            &l.task,
+            args.envs,
+            args.seed,
+            args.no_randomization,
+            args.terrain,
+            timeline.duration_s(),
+        )?;
+        robots.push(Robot {
+            name: l.name,
+            actions: vec![0.0; args.envs * randpol_go2::NUM_JOINTS],
+            env,
+            policy: l.policy,
+            renderer: None,
+            sums: vec![vec![[0.0; 4]; args.envs]; timeline.entries().len()],
+            falls: vec![0; timeline.entries().len()],
+        });
+    }
+    let step_dt = robots[0].env.step_dt();
+    if robots
+        .iter()
+        .any(|r| (r.env.step_dt() - step_dt).abs() > 1e-12)
+    {
+        bail!("the targets' policies run at different rates; play them one at a time");
+    }
+    let policy_hz = 1.0 / step_dt;
+    let every = (policy_hz / args.fps).round().max(1.0) as usize;
+    let fps = policy_hz / every as f64;
+    if (fps - args.fps).abs() > 1e-6 {
+        bail!(
+            "--fps {}: frames come at the policy's {policy_hz:.0} Hz divided by a whole number (e.g. {policy_hz:.0}, {:.0}, {:.1})",
+            args.fps,
+            policy_hz / 2.0,
+            policy_hz / 3.0
+        );
+    }
+
+    let filming = !args.video.is_empty();
+    let mut grid = TileGrid::for_count(tiles, args.width, args.height);
+    let mut writers = Vec::new();
+    if filming {
+        let font = crate::report::font_file().map_err(anyhow::Error::msg)?;
+        let font =
+            std::fs::read(&font).with_context(|| format!("cannot read {}", font.display()))?;
+        let px = (args.height as f32 / 26.0).clamp(10.0, 28.0);
+        for r in &mut robots {
+            let hud = Hud::new(font.clone(), px).map_err(anyhow::Error::msg)?;
+            let model = r.env.data(0).model().clone();
+            r.renderer = Some(Go2Renderer::new(&model, settings, Some(hud))?);
+        }
+        let (w, h) = if tiles > 1 {
+            (grid.width(), grid.height())
+        } else {
+            (args.width, args.height)
+        };
+        for v in &args.video {
+            writers.push(VideoWriter::create(v, w, h, fps)?);
+        }
+    }
+
+    let steps = (timeline.duration_s() / step_dt).round() as usize;
+    let mut result = PlayResult {
+        names: robots.iter().map(|r| r.name.clone()).collect(),
+        ..Default::default()
+    };
+    let segment_of = |t: f64| {
+        timeline
+            .entries()
+            .partition_point(|&(start, _)| start <= t)
+            .saturating_sub(1)
+    };
+    let mut frame = Vec::new();
+    for step in 0..steps {
+        let t = step as f64 * step_dt;
+        let cmd = timeline.command_at(t);
+        let seg = segment_of(t);
+        if filming && step % every == 0 {
+            let t0 = Instant::now();
+            let mut k = 0;
+            for r in &mut robots {
+                let renderer = r
+                    .renderer
+                    .as_mut()
+                    .expect("a renderer per robot when filming");
+                for i in 0..args.envs {
+                    let label = if tiles > 1 {
+                        format!("{}  env {i}", r.name)
+                    } else {
+                        r.name.clone()
+                    };
+                    let info = FrameInfo {
+                        command: cmd,
+                        time_s: t,
+                        label: Some(label),
+                    };
+                    let rgb = renderer.render(r.env.data_mut(i), &info)?;
+                    if tiles > 1 {
+                        grid.place(k, rgb);
+                    } else {
+                        frame.clear();
+                        frame.extend_from_slice(rgb);
+                    }
+                    k += 1;
+                }
+            }
+            result.render_s += t0.elapsed().as_secs_f64();
+            let t1 = Instant::now();
+            let image = if tiles > 1 { grid.image() } else { &frame };
+            for w in &mut writers {
+                w.push(image)?;
+            }
+            result.encode_s += t1.elapsed().as_secs_f64();
+            result.frames += 1;
+        }
+        let t0 = Instant::now();
+        for r in &mut robots {
+            let mut changed = false;
+            for i in 0..args.envs {
+                if r.env.command(i) != cmd {
+                    r.env.set_command(i, cmd);
+                    changed = true;
+                }
+            }
+            if changed {
+                r.env.refresh_observations();
+            }
+            let obs = &r.env.buffers().obs;
+            r.policy.act(obs, args.envs, &mut r.actions)?;
+            r.env.step(&r.actions);
+            for i in 0..args.envs {
+                let [vx, vy, wz] = randpol_view::base_velocity(r.env.data(i), r.env.ids());
+                let s = &mut r.sums[seg][i];
+                *s = [s[0] + vx, s[1] + vy, s[2] + wz, s[3] + 1.0];
+                if r.env.buffers().terminated[i] != 0 {
+                    r.falls[seg] += 1;
+                }
+            }
+        }
+        result.simulate_s += t0.elapsed().as_secs_f64();
+    }
+    result.sim_time_s = steps as f64 * step_dt;
+    for r in &robots {
+        let segs = timeline
+            .entries()
+            .iter()
+            .enumerate()
+            .map(|(k, &(start_s, command))| {
+                let tot = r.sums[k].iter().fold([0.0; 4], |a, s| {
+                    [a[0] + s[0], a[1] + s[1], a[2] + s[2], a[3] + s[3]]
+                });
+                let n = tot[3].max(1.0);
+                SegmentResult {
+                    start_s,
+                    command,
+                    mean_vx: tot[0] / n,
+                    mean_vy: tot[1] / n,
+                    mean_wz: tot[2] / n,
+                    falls: r.falls[k],
+                }
+            })
+            .collect();
+        result.segments.push(segs);
+    }
+    print_result(&result, args.envs);
+    for w in writers {
+        let s = w.finish()?;
+        println!(
+            "wrote {} ({} frames, {}x{}, {:.0} fps, {:.1} MB)",
+            s.path.display(),
+            s.frames,
+            s.width,
+            s.height,
+            s.fps,
+            s.bytes as f64 / 1e6
+        );
+    }
+    Ok(result)
+}
+
+fn print_result(r: &PlayResult, envs: usize) {
+    for (name, segs) in r.names.iter().zip(&r.segments) {
+        println!("{name}: mean over {envs} robot(s) per command");
+        println!(
+            "| from s | command vx, vy, wz | measured vx | measured vy | measured wz | falls |"
+        );
+        println!("|---|---|---|---|---|---|");
+        for s in segs {
+            let [cx, cy, cw] = s.command;
+            println!(
+                "| {:.1} | {cx:.2}, {cy:.2}, {cw:.2} | {:.3} | {:.3} | {:.3} | {} |",
+                s.start_s, s.mean_vx, s.mean_vy, s.mean_wz, s.falls
+            );
+        }
+    }
+    if r.frames > 0 {
+        println!(
+            "{} frames for {:.1} s simulated: simulate {:.2} s, render {:.2} s ({:.1} ms a frame), encode {:.2} s",
+            r.frames,
+            r.sim_time_s,
+            r.simulate_s,
+            r.render_s,
+            1e3 * r.render_s / r.frames as f64,
+            r.encode_s
+        );
+    }
+}

@@ -1,0 +1,31 @@
+//! Pictures of the Go2 task: what `randpol play`, `randpol bench render`
+//! and the report's clips are made of.
+//!
+//! - [`Go2Renderer`] renders one robot's [`MjData`](mujoco_rs::prelude::MjData)
+//!   with MuJoCo's own offscreen renderer (OpenGL over EGL; on a machine
+//!   without a GPU, Mesa's software rasterizer), a camera that follows the
+//!   base, the commanded and the measured base velocity as arrows, and a
+//!   text overlay ([`Hud`]). [`TileGrid`] lays several robots' frames side
+//!   by side.
+//! - [`VideoWriter`] writes frames as MP4 (H.264 through the `ffmpeg`
+//!   program), GIF (the `gif` crate) or one PNG still, into a temporary file
+//!   renamed into place when complete, so a killed play leaves no
+//!   half-written video under the asked name.
+//! - [`CommandTimeline`] is the `--commands` script: when each velocity
+//!   command starts.
+//!
+//! This crate knows the Go2 model (for the base body and the velocity
+//! conventions) but nothing of the learning algorithms.
+
+mod hud;
+mod render;
+mod timeline;
+mod video;
+
+pub use hud::Hud;
+pub use render::{
+    FrameInfo, Go2Renderer, RenderSettings, SOFTWARE_GL_PACKAGES, TileGrid, ViewError,
+    base_velocity,
+};
+pub use timeline::{CommandTimeline, TimelineError};
+pub use video::{FFMPEG_PACKAGE, VideoFormat, VideoSummary, VideoWriter, write_png};

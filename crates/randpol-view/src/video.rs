@@ -1,0 +1,406 @@
+//! Frames to files: MP4 (H.264), GIF, or a PNG still.
+//!
+//! MP4 goes through the `ffmpeg` program (libx264, yuv420p, the index at
+//! the front so a browser starts playing at once): the one maintained H.264
+//! encoder every machine can get from its package manager, fed raw RGB on
+//! its stdin, as imageio and moviepy do. GIF and PNG use the `gif` and `png`
+//! crates. Every writer fills `.NAME.partial` beside the target and renames
+//! it into place only once the file is complete.
+
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+use std::process::{Child, ChildStdin, Command, Stdio};
+
+use crate::ViewError;
+
+/// The Debian package that provides `ffmpeg`.
+pub const FFMPEG_PACKAGE: &str = "ffmpeg";
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum VideoFormat {
+    Mp4,
+    Gif,
+    /// One still: the first frame pushed.
+    Png,
+}
+
+impl VideoFormat {
+    /// From the file name's extension.
+    pub fn from_path(path: &Path) -> Result<Self, ViewError> {
+        match path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase)
+            .as_deref()
+        {
+            Some("mp4") => Ok(Self::Mp4),
+            Some("gif") => Ok(Self::Gif),
+            Some("png") => Ok(Self::Png),
+            _ => Err(ViewError(format!(
+                "{}: unknown video format (the name must end in .mp4, .gif or .png)",
+                path.display()
+            ))),
+        }
+    }
+}
+
+/// What a finished file holds.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VideoSummary {
+    pub path: PathBuf,
+    pub format: VideoFormat,
+    pub frames: usize,
+    pub width: usize,
+    pub height: usize,
+    pub fps: f64,
+    pub bytes: u64,
+}
+
+enum Sink {
+    Ffmpeg {
+        child: Child,
+        stdin: Option<ChildStdin>,
+    },
+    Gif(Box<gif::Encoder<BufWriter<File>>>),
+    Png(Option<Vec<u8>>),
+}
+
+pub struct VideoWriter {
+    sink: Sink,
+    format: VideoFormat,
+    path: PathBuf,
+    partial: PathBuf,
+    width: usize,
+    height: usize,
+    fps: f64,
+    frames: usize,
+    /// GIF frame delays are whole centiseconds: the running error, so the
+    /// clip's length stays right at any rate.
+    gif_time_cs: f64,
+}
+
+fn partial_path(path: &Path) -> PathBuf {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    path.with_file_name(format!(".{name}.partial"))
+}
+
+impl VideoWriter {
+    /// A writer of `width` x `height` RGB frames at `fps`, the format from
+    /// `path`'s extension. MP4 needs even dimensions (yuv420p).
+    pub fn create(path: &Path, width: usize, height: usize, fps: f64) -> Result<Self, ViewError> {
+        let format = VideoFormat::from_path(path)?;
+        if width == 0 || height == 0 {
+            return Err(ViewError(format!(
+                "{}: a {width}x{height} frame",
+                path.display()
+            )));
+        }
+        if !(fps.is_finite() && fps > 0.0) {
+            return Err(ViewError(format!(
+                "{}: {fps} frames per second",
+                path.display()
+            )));
+        }
+        if format == VideoFormat::Mp4 && (!width.is_multiple_of(2) || !height.is_multiple_of(2)) {
+            return Err(ViewError(format!(
+                "{}: H.264 in yuv420p needs an even width and height, not {width}x{height}",
+                path.display()
+            )));
+        }
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).map_err(|e| {
+                ViewError(format!("cannot create the folder {}: {e}", dir.display()))
+            })?;
+        }
+        let partial = partial_path(path);
+        let unwritable =
+            |e: std::io::Error| ViewError(format!("cannot write {}: {e}", partial.display()));
+        let sink = match format {
+            VideoFormat::Mp4 => {
+                // Fail here, not at the first frame, when the folder is not
+                // writable (ffmpeg's own message would come late and terse).
+                File::create(&partial).map_err(unwritable)?;
+                let mut child = Command::new("ffmpeg")
+                    .args(["-hide_banner", "-loglevel", "error", "-y"])
+                    .args(["-f", "rawvideo", "-pix_fmt", "rgb24"])
+                    .args(["-s", &format!("{width}x{height}"), "-r", &format!("{fps}")])
+                    .args(["-i", "-"])
+                    .args(["-c:v", "libx264", "-preset", "veryfast", "-crf", "23"])
+                    .args([
+                        "-pix_fmt",
+                        "yuv420p",
+                        "-movflags",
+                        "+faststart",
+                        "-f",
+                        "mp4",
+                    ])
+                    .arg(&partial)
+                    .stdin(Stdio::piped())
+                    .stdout(Stdio::null())
+                    .stderr(Stdio::piped())
+                    .spawn()
+                    .map_err(|e| {
+                        let _ = std::fs::remove_file(&partial);
+                        ViewError(format!(
+                            "cannot start ffmpeg for {}: {e}. MP4 encoding needs the ffmpeg \
+                             program (Debian package {FFMPEG_PACKAGE}; `make setup` installs it \
+                             as root); a .gif needs nothing",
+                            path.display()
+                        ))
+                    })?;
+                let stdin = child.stdin.take();
+                Sink::Ffmpeg { child, stdin }
+            }
+            VideoFormat::Gif => {
+                let (w, h) = (
+                    u16::try_from(width)
+                        .map_err(|_| ViewError("GIF frames are at most 65535 px wide".into()))?,
+                    u16::try_from(height)
+                        .map_err(|_| ViewError("GIF frames are at most 65535 px high".into()))?,
+                );
+                let file = BufWriter::new(File::create(&partial).map_err(unwritable)?);
+                let mut enc = gif::Encoder::new(file, w, h, &[])
+                    .map_err(|e| ViewError(format!("GIF {}: {e}", partial.display())))?;
+                enc.set_repeat(gif::Repeat::Infinite)
+                    .map_err(|e| ViewError(format!("GIF {}: {e}", partial.display())))?;
+                Sink::Gif(Box::new(enc))
+            }
+            VideoFormat::Png => {
+                File::create(&partial).map_err(unwritable)?;
+                Sink::Png(None)
+            }
+        };
+        Ok(Self {
+            sink,
+            format,
+            path: path.to_path_buf(),
+            partial,
+            width,
+            height,
+            fps,
+            frames: 0,
+            gif_time_cs: 0.0,
+        })
+    }
+
+    /// Appends one RGB frame (rows top to bottom).
+    pub fn push(&mut self, rgb: &[u8]) -> Result<(), ViewError> {
+        let (w, h) = (self.width, self.height);
+        if rgb.len() != w * h * 3 {
+            return Err(ViewError(format!(
+                "a frame of {} bytes for a {w}x{h} RGB video ({} expected)",
+                rgb.len(),
+                w * h * 3
+            )));
+        }
+        match &mut self.sink {
+            Sink::Ffmpeg { child, stdin } => {
+                let pipe = stdin
+                    .as_mut()
+                    .expect("ffmpeg's stdin stays open until finish");
+                if let Err(e) = pipe.write_all(rgb) {
+                    let msg = ffmpeg_stderr(child);
+                    return Err(ViewError(format!(
+                        "ffmpeg stopped taking frames for {} ({e}): {msg}",
+                        self.path.display()
+                    )));
+                }
+            }
+            Sink::Gif(enc) => {
+                // Speed 10 of 30: NeuQuant samples every 10th pixel for
+                // the palette, a clean picture at a third of the time of 1.
+                let mut frame = gif::Frame::from_rgb_speed(w as u16, h as u16, rgb, 10);
+                let next = ((self.frames + 1) as f64 * 100.0 / self.fps).round();
+                frame.delay = (next - self.gif_time_cs).max(1.0) as u16;
+                self.gif_time_cs += f64::from(frame.delay);
+                enc.write_frame(&frame)
+                    .map_err(|e| ViewError(format!("GIF {}: {e}", self.partial.display())))?;
+            }
+            Sink::Png(first) => {
+                if first.is_none() {
+                    *first = Some(rgb.to_vec());
+                }
+            }
+        }
+        self.frames += 1;
+        Ok(())
+    }
+
+    /// Completes the file and moves it to its name.
+    pub fn finish(mut self) -> Result<VideoSummary, ViewError> {
+        let sink = std::mem::replace(&mut self.sink, Sink::Png(None));
+        match sink {
+            Sink::Ffmpeg { mut child, stdin } => {
+                drop(stdin);
+                let status = child
+                    .wait()
+                    .map_err(|e| ViewError(format!("waiting for ffmpeg: {e}")))?;
+                if !status.success() {
+                    let msg = ffmpeg_stderr(&mut child);
+                    return Err(ViewError(format!(
+                        "ffmpeg failed on {} ({status}): {msg}",
+                        self.path.display()
+                    )));
+                }
+            }
+            Sink::Gif(enc) => {
+                let file = enc
+                    .into_inner()
+                    .map_err(|e| ViewError(format!("GIF {}: {e}", self.partial.display())))?;
+                file.into_inner()
+                    .map_err(|e| {
+                        ViewError(format!("cannot write {}: {e}", self.partial.display()))
+                    })?
+                    .sync_all()
+                    .map_err(|e| {
+                        ViewError(format!("cannot write {}: {e}", self.partial.display()))
+                    })?;
+            }
+            Sink::Png(first) => {
+                let rgb = first.ok_or_else(|| {
+                    ViewError(format!("{}: no frame to save", self.path.display()))
+                })?;
+                write_png(&self.partial, self.width, self.height, &rgb)?;
+            }
+        }
+        std::fs::rename(&self.partial, &self.path).map_err(|e| {
+            ViewError(format!(
+                "cannot move {} to {}: {e}",
+                self.partial.display(),
+                self.path.display()
+            ))
+        })?;
+        let bytes = std::fs::metadata(&self.path).map(|m| m.len()).unwrap_or(0);
+        Ok(VideoSummary {
+            path: self.path.clone(),
+            format: self.format,
+            frames: if self.format == VideoFormat::Png {
+                1
+            } else {
+                self.frames
+            },
+            width: self.width,
+            height: self.height,
+            fps: self.fps,
+            bytes,
+        })
+    }
+}
+
+impl Drop for VideoWriter {
+    /// An unfinished writer (an error, a panic) removes its partial file;
+    /// a finished one has already renamed it.
+    fn drop(&mut self) {
+        if let Sink::Ffmpeg { child, stdin } = &mut self.sink {
+            drop(stdin.take());
+            let _ = child.kill();
+            let _ = child.wait();
+        }
+        let _ = std::fs::remove_file(&self.partial);
+    }
+}
+
+fn ffmpeg_stderr(child: &mut Child) -> String {
+    use std::io::Read;
+    let _ = child.wait();
+    let mut s = String::new();
+    if let Some(mut e) = child.stderr.take() {
+        let _ = e.read_to_string(&mut s);
+    }
+    let s = s.trim();
+    if s.is_empty() {
+        "no message".into()
+    } else {
+        s.to_string()
+    }
+}
+
+/// Writes one RGB image as PNG.
+pub fn write_png(path: &Path, width: usize, height: usize, rgb: &[u8]) -> Result<(), ViewError> {
+    let err =
+        |e: &dyn std::fmt::Display| ViewError(format!("cannot write {}: {e}", path.display()));
+    let file = BufWriter::new(File::create(path).map_err(|e| err(&e))?);
+    let mut enc = png::Encoder::new(file, width as u32, height as u32);
+    enc.set_color(png::ColorType::Rgb);
+    enc.set_depth(png::BitDepth::Eight);
+    let mut w = enc.write_header().map_err(|e| err(&e))?;
+    w.write_image_data(rgb).map_err(|e| err(&e))?;
+    w.finish().map_err(|e| err(&e))?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn frames(w: usize, h: usize, n: usize) -> Vec<Vec<u8>> {
+        (0..n)
+            .map(|k| {
+                (0..w * h)
+                    .flat_map(|p| [(p * 7 + k * 13) as u8, (p / w * 20) as u8, 128])
+                    .collect()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn gif_frames_and_size_read_back() {
+        let dir = std::env::temp_dir().join(format!("randpol-view-gif-{}", std::process::id()));
+        let path = dir.join("clip.gif");
+        let mut w = VideoWriter::create(&path, 32, 24, 50.0).unwrap();
+        assert!(partial_path(&path).exists());
+        for f in frames(32, 24, 5) {
+            w.push(&f).unwrap();
+        }
+        let s = w.finish().unwrap();
+        assert_eq!((s.frames, s.width, s.height), (5, 32, 24));
+        assert!(!partial_path(&path).exists());
+        let mut opts = gif::DecodeOptions::new();
+        opts.set_color_output(gif::ColorOutput::RGBA);
+        let mut dec = opts.read_info(File::open(&path).unwrap()).unwrap();
+        assert_eq!((dec.width(), dec.height()), (32, 24));
+        let mut n = 0;
+        let mut total_cs = 0u32;
+        while let Some(f) = dec.read_next_frame().unwrap() {
+            n += 1;
+            total_cs += u32::from(f.delay);
+        }
+        assert_eq!(n, 5);
+        // 5 frames at 50 fps: 10 cs in all.
+        assert_eq!(total_cs, 10);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn an_unfinished_writer_leaves_nothing() {
+        let dir = std::env::temp_dir().join(format!("randpol-view-drop-{}", std::process::id()));
+        let path = dir.join("clip.gif");
+        let mut w = VideoWriter::create(&path, 8, 8, 30.0).unwrap();
+        w.push(&frames(8, 8, 1)[0]).unwrap();
+        let err = w.push(&[0; 5]).unwrap_err();
+        assert!(err.0.contains("5 bytes for a 8x8 RGB video"), "{err}");
+        drop(w);
+        assert!(!path.exists() && !partial_path(&path).exists());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn bad_names_and_sizes_are_refused() {
+        let e = VideoWriter::create(Path::new("/tmp/x.avi"), 8, 8, 30.0)
+            .err()
+            .unwrap();
+        assert!(e.0.contains("must end in .mp4, .gif or .png"), "{e}");
+        let e = VideoWriter::create(Path::new("/tmp/x.mp4"), 9, 8, 30.0)
+            .err()
+            .unwrap();
+        assert!(e.0.contains("even width and height"), "{e}");
+        let e = VideoWriter::create(Path::new("/proc/randpol/x.gif"), 8, 8, 30.0)
+            .err()
+            .unwrap();
+        assert!(e.0.contains("cannot"), "{e}");
+    }
+}
