@@ -63,6 +63,27 @@ pub enum BenchCommand {
         #[arg(long)]
         json: bool,
     },
+    /// Headless rendering speed (MuJoCo's offscreen GL; Mesa's software GL
+    /// without a GPU) at 50 frames a simulated second, against the physics
+    /// of the same seconds.
+    Render {
+        /// Frame sizes, WIDTHxHEIGHT.
+        #[arg(
+            long,
+            value_delimiter = ',',
+            default_value = "320x240,640x480,1280x720"
+        )]
+        sizes: Vec<String>,
+        /// Simulated seconds per size.
+        #[arg(long, default_value_t = 4.0)]
+        seconds: f64,
+        /// The exported policy that walks during the frames.
+        #[arg(long, default_value = "assets/policies/go2-flat-randpol/exported")]
+        policy: PathBuf,
+        /// Print the rows as a JSON array instead of the table.
+        #[arg(long)]
+        json: bool,
+    },
     /// Train seeds of a preset until each meets the walking criterion (or
     /// its runner.max_iterations ends) and report env steps, wall-clock
     /// and env steps/s to walking. Rerunning resumes and skips walked seeds.
@@ -389,8 +410,59 @@ fn one(preset: &str, envs: usize, iterations: usize) -> Result<LearnBench> {
     .map_err(anyhow::Error::msg)
 }
 
+fn bench_render(sizes: &[String], seconds: f64, policy: &Path, json: bool) -> Result<i32> {
+    let parsed = sizes
+        .iter()
+        .map(|s| {
+            s.split_once('x')
+                .and_then(|(w, h)| Some((w.parse().ok()?, h.parse().ok()?)))
+                .ok_or_else(|| anyhow::anyhow!("--sizes: {s:?} is not WIDTHxHEIGHT (e.g. 640x480)"))
+        })
+        .collect::<Result<Vec<(usize, usize)>>>()?;
+    if !(seconds.is_finite() && seconds > 0.0) {
+        anyhow::bail!("--seconds must be positive, not {seconds}");
+    }
+    let rows = crate::play::bench_render(policy, &parsed, seconds)?;
+    if json {
+        println!("{}", serde_json::to_string_pretty(&rows)?);
+        return Ok(0);
+    }
+    let gl_threads = std::env::var("LP_NUM_THREADS").unwrap_or_else(|_| "default".into());
+    println!(
+        "Headless rendering at 50 frames per simulated second ({}; LP_NUM_THREADS {gl_threads})",
+        host_model()
+    );
+    println!();
+    println!(
+        "| size | frames | render s | ms / frame | frames / s | sim s per wall s (render) | env step s | bare mj_step s | render / mj_step |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|");
+    for r in &rows {
+        println!(
+            "| {}x{} | {} | {:.2} | {:.1} | {:.1} | {:.2} | {:.3} | {:.3} | {:.0} |",
+            r.width,
+            r.height,
+            r.frames,
+            r.render_s,
+            r.ms_per_frame,
+            r.frames as f64 / r.render_s,
+            r.realtime_factor,
+            r.simulate_s,
+            r.mj_step_s,
+            r.render_s / r.mj_step_s
+        );
+    }
+    Ok(0)
+}
+
 pub fn run(cmd: BenchCommand) -> Result<i32> {
     match cmd {
+        BenchCommand::Render {
+            sizes,
+            seconds,
+            policy,
+            json,
+        } => bench_render(&sizes, seconds, &policy, json),
         BenchCommand::Walk {
             source,
             seeds,

@@ -46,7 +46,9 @@ pub struct PlayArgs {
     /// filmed side by side (with --grid).
     #[arg(required = true)]
     pub targets: Vec<PathBuf>,
-    /// Write the clip to FILE: .mp4, .gif, or .png (the first frame). Repeatable.
+    /// Write the clip to FILE: .mp4, .gif, or .png (the first frame).
+    /// Repeatable. A GIF of a frame wider than 480 px is written at half
+    /// the size (a 640x480 GIF at 50 fps takes about 2 MB a second).
     #[arg(long)]
     pub video: Vec<PathBuf>,
     /// The command timeline, `TIME:VX,VY,WZ;...` (s; m/s, m/s, rad/s in
@@ -359,7 +361,10 @@ pub fn run(args: PlayArgs) -> Result<PlayResult> {
             (args.width, args.height)
         };
         for v in &args.video {
-            writers.push(VideoWriter::create(v, w, h, fps)?);
+            let half = randpol_view::VideoFormat::from_path(v)? == randpol_view::VideoFormat::Gif
+                && w > 480;
+            let (vw, vh) = if half { (w / 2, h / 2) } else { (w, h) };
+            writers.push((VideoWriter::create(v, vw, vh, fps)?, half));
         }
     }
 
@@ -375,6 +380,7 @@ pub fn run(args: PlayArgs) -> Result<PlayResult> {
             .saturating_sub(1)
     };
     let mut frame = Vec::new();
+    let mut small = Vec::new();
     for step in 0..steps {
         let t = step as f64 * step_dt;
         let cmd = timeline.command_at(t);
@@ -410,9 +416,16 @@ pub fn run(args: PlayArgs) -> Result<PlayResult> {
             }
             result.render_s += t0.elapsed().as_secs_f64();
             let t1 = Instant::now();
-            let image = if tiles > 1 { grid.image() } else { &frame };
-            for w in &mut writers {
-                w.push(image)?;
+            let (image, iw, ih) = if tiles > 1 {
+                (grid.image(), grid.width(), grid.height())
+            } else {
+                (&frame[..], args.width, args.height)
+            };
+            if writers.iter().any(|(_, half)| *half) {
+                randpol_view::downscale_half(image, iw, ih, &mut small);
+            }
+            for (w, half) in &mut writers {
+                w.push(if *half { &small } else { image })?;
             }
             result.encode_s += t1.elapsed().as_secs_f64();
             result.frames += 1;
@@ -467,7 +480,7 @@ pub fn run(args: PlayArgs) -> Result<PlayResult> {
         result.segments.push(segs);
     }
     print_result(&result, args.envs);
-    for w in writers {
+    for (w, _) in writers {
         let s = w.finish()?;
         println!(
             "wrote {} ({} frames, {}x{}, {:.0} fps, {:.1} MB)",
@@ -508,4 +521,111 @@ fn print_result(r: &PlayResult, envs: usize) {
             r.encode_s
         );
     }
+}
+
+/// One size of `randpol bench render`.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct RenderRow {
+    pub width: usize,
+    pub height: usize,
+    pub frames: usize,
+    pub sim_seconds: f64,
+    /// Rendering alone (scene update, GL draw, read-back, overlay).
+    pub render_s: f64,
+    pub ms_per_frame: f64,
+    /// Simulated seconds rendered per wall-clock second at 50 frames a
+    /// simulated second: 1 is real time.
+    pub realtime_factor: f64,
+    /// The env's own steps (policy, 4 mj_step each) over the same seconds.
+    pub simulate_s: f64,
+    /// Bare `mj_step` of the same simulated seconds (200 Hz, the default
+    /// pose's joint targets held by the task's PD law).
+    pub mj_step_s: f64,
+}
+
+/// Renders `seconds` of `policy_dir`'s export walking forward at 0.5 m/s,
+/// at each size, against the physics of the same seconds.
+pub fn bench_render(
+    policy_dir: &Path,
+    sizes: &[(usize, usize)],
+    seconds: f64,
+) -> Result<Vec<RenderRow>> {
+    let dir = export_folder(policy_dir)
+        .with_context(|| format!("{}: no policy.onnx and deploy.toml", policy_dir.display()))?;
+    let font = crate::report::font_file().map_err(anyhow::Error::msg)?;
+    let font = std::fs::read(&font).with_context(|| format!("cannot read {}", font.display()))?;
+    let timeline = CommandTimeline::new(vec![(0.0, [0.5, 0.0, 0.0])], seconds)?;
+    let mut rows = Vec::new();
+    for &(width, height) in sizes {
+        let mut l = load_export(&dir, String::new())?;
+        l.task.threads = 1;
+        let mut env = play_env(&l.task, 1, 1000, true, None, seconds)?;
+        let settings = camera_settings("follow", width, height)?;
+        let hud = Hud::new(font.clone(), (height as f32 / 26.0).clamp(10.0, 28.0))
+            .map_err(anyhow::Error::msg)?;
+        let model = env.data(0).model().clone();
+        let mut renderer = Go2Renderer::new(&model, settings, Some(hud))?;
+        let mut actions = vec![0.0f32; randpol_go2::NUM_JOINTS];
+        let steps = (seconds / env.step_dt()).round() as usize;
+        let cmd = timeline.command_at(0.0);
+        env.set_command(0, cmd);
+        env.refresh_observations();
+        // Warm-up: the first frames upload the model's meshes and textures.
+        for _ in 0..3 {
+            renderer.render(env.data_mut(0), &FrameInfo::default())?;
+        }
+        let (mut render_s, mut simulate_s) = (0.0, 0.0);
+        for step in 0..steps {
+            let t0 = Instant::now();
+            let info = FrameInfo {
+                command: cmd,
+                time_s: step as f64 * env.step_dt(),
+                label: Some("bench render".into()),
+            };
+            renderer.render(env.data_mut(0), &info)?;
+            render_s += t0.elapsed().as_secs_f64();
+            let t1 = Instant::now();
+            l.policy.act(&env.buffers().obs, 1, &mut actions)?;
+            env.step(&actions);
+            simulate_s += t1.elapsed().as_secs_f64();
+        }
+        let mj_step_s = bare_mj_step_seconds(seconds)?;
+        let frames = steps;
+        rows.push(RenderRow {
+            width,
+            height,
+            frames,
+            sim_seconds: seconds,
+            render_s,
+            ms_per_frame: 1e3 * render_s / frames as f64,
+            realtime_factor: seconds / render_s,
+            simulate_s,
+            mj_step_s,
+        });
+    }
+    Ok(rows)
+}
+
+/// Wall-clock of `seconds` of bare `mj_step` on one Go2 standing under the
+/// task's PD law at its default pose (no policy, no env bookkeeping).
+fn bare_mj_step_seconds(seconds: f64) -> Result<f64> {
+    use randpol_go2::mujoco_rs::prelude::MjData;
+    let go2 = randpol_go2::Go2Model::load().map_err(anyhow::Error::msg)?;
+    let ids = &go2.ids;
+    let mut d = MjData::new(&go2.model);
+    d.reset_keyframe(ids.home_key)
+        .map_err(|e| anyhow::anyhow!("{e:?}"))?;
+    let task = Go2TaskConfig::default();
+    let target = randpol_go2::DEFAULT_POSE;
+    let n = (seconds / go2.model.opt().timestep).round() as usize;
+    let t0 = Instant::now();
+    for _ in 0..n {
+        for i in 0..randpol_go2::NUM_JOINTS {
+            let q = d.qpos()[ids.joint_qpos_adr[i]];
+            let qd = d.qvel()[ids.joint_dof_adr[i]];
+            d.ctrl_mut()[ids.actuators[i]] = task.kp * (target[i] - q) - task.kd * qd;
+        }
+        d.step();
+    }
+    Ok(t0.elapsed().as_secs_f64())
 }

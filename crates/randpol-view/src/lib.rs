@@ -28,4 +28,6 @@ pub use render::{
     base_velocity,
 };
 pub use timeline::{CommandTimeline, TimelineError};
-pub use video::{FFMPEG_PACKAGE, VideoFormat, VideoSummary, VideoWriter, write_png};
+pub use video::{
+    FFMPEG_PACKAGE, VideoFormat, VideoSummary, VideoWriter, downscale_half, write_png,
+};

@@ -62,8 +62,69 @@ enum Sink {
         child: Child,
         stdin: Option<ChildStdin>,
     },
-    Gif(Box<gif::Encoder<BufWriter<File>>>),
+    Gif(Box<GifSink>),
     Png(Option<Vec<u8>>),
+}
+
+/// A GIF with one palette for the whole clip, learned from the first
+/// frame: the scene's colours barely change (floor, sky, robot, arrows),
+/// and a per-frame palette search (the `gif` crate's `from_rgb_speed`)
+/// cost 46 ms a 640x480 frame, far more than the lookup below.
+struct GifSink {
+    file: Option<BufWriter<File>>,
+    encoder: Option<gif::Encoder<BufWriter<File>>>,
+    quant: Option<color_quant::NeuQuant>,
+    /// Palette index by 15-bit colour (5 bits a channel), filled on first
+    /// sight; `u16::MAX` is not yet looked up.
+    lookup: Vec<u16>,
+    indices: Vec<u8>,
+}
+
+impl GifSink {
+    fn write(&mut self, rgb: &[u8], w: u16, h: u16, delay: u16) -> Result<(), String> {
+        if self.encoder.is_none() {
+            let rgba: Vec<u8> = rgb
+                .chunks(3)
+                .flat_map(|p| [p[0], p[1], p[2], 255])
+                .collect();
+            // Sample factor 10: every 10th pixel trains the palette.
+            let quant = color_quant::NeuQuant::new(10, 256, &rgba);
+            let palette = quant.color_map_rgb();
+            let file = self.file.take().expect("the file until the first frame");
+            let mut enc = gif::Encoder::new(file, w, h, &palette).map_err(|e| e.to_string())?;
+            enc.set_repeat(gif::Repeat::Infinite)
+                .map_err(|e| e.to_string())?;
+            self.encoder = Some(enc);
+            self.quant = Some(quant);
+        }
+        let quant = self.quant.as_ref().expect("set with the encoder");
+        self.indices.clear();
+        for p in rgb.chunks(3) {
+            let key = (usize::from(p[0] >> 3) << 10)
+                | (usize::from(p[1] >> 3) << 5)
+                | usize::from(p[2] >> 3);
+            let mut idx = self.lookup[key];
+            if idx == u16::MAX {
+                // The bucket's centre, so the cached answer fits all of it.
+                let c = |v: u8| (v & !7) | 4;
+                idx = quant.index_of(&[c(p[0]), c(p[1]), c(p[2]), 255]) as u16;
+                self.lookup[key] = idx;
+            }
+            self.indices.push(idx as u8);
+        }
+        let frame = gif::Frame {
+            width: w,
+            height: h,
+            delay,
+            buffer: std::borrow::Cow::Borrowed(&self.indices),
+            ..Default::default()
+        };
+        self.encoder
+            .as_mut()
+            .expect("created above")
+            .write_frame(&frame)
+            .map_err(|e| e.to_string())
+    }
 }
 
 pub struct VideoWriter {
@@ -156,18 +217,17 @@ impl VideoWriter {
                 Sink::Ffmpeg { child, stdin }
             }
             VideoFormat::Gif => {
-                let (w, h) = (
-                    u16::try_from(width)
-                        .map_err(|_| ViewError("GIF frames are at most 65535 px wide".into()))?,
-                    u16::try_from(height)
-                        .map_err(|_| ViewError("GIF frames are at most 65535 px high".into()))?,
-                );
+                if u16::try_from(width).is_err() || u16::try_from(height).is_err() {
+                    return Err(ViewError("GIF frames are at most 65535 px a side".into()));
+                }
                 let file = BufWriter::new(File::create(&partial).map_err(unwritable)?);
-                let mut enc = gif::Encoder::new(file, w, h, &[])
-                    .map_err(|e| ViewError(format!("GIF {}: {e}", partial.display())))?;
-                enc.set_repeat(gif::Repeat::Infinite)
-                    .map_err(|e| ViewError(format!("GIF {}: {e}", partial.display())))?;
-                Sink::Gif(Box::new(enc))
+                Sink::Gif(Box::new(GifSink {
+                    file: Some(file),
+                    encoder: None,
+                    quant: None,
+                    lookup: vec![u16::MAX; 1 << 15],
+                    indices: Vec::with_capacity(width * height),
+                }))
             }
             VideoFormat::Png => {
                 File::create(&partial).map_err(unwritable)?;
@@ -210,14 +270,11 @@ impl VideoWriter {
                     )));
                 }
             }
-            Sink::Gif(enc) => {
-                // Speed 10 of 30: NeuQuant samples every 10th pixel for
-                // the palette, a clean picture at a third of the time of 1.
-                let mut frame = gif::Frame::from_rgb_speed(w as u16, h as u16, rgb, 10);
+            Sink::Gif(sink) => {
                 let next = ((self.frames + 1) as f64 * 100.0 / self.fps).round();
-                frame.delay = (next - self.gif_time_cs).max(1.0) as u16;
-                self.gif_time_cs += f64::from(frame.delay);
-                enc.write_frame(&frame)
+                let delay = (next - self.gif_time_cs).max(1.0) as u16;
+                self.gif_time_cs += f64::from(delay);
+                sink.write(rgb, w as u16, h as u16, delay)
                     .map_err(|e| ViewError(format!("GIF {}: {e}", self.partial.display())))?;
             }
             Sink::Png(first) => {
@@ -247,7 +304,13 @@ impl VideoWriter {
                     )));
                 }
             }
-            Sink::Gif(enc) => {
+            Sink::Gif(sink) => {
+                let Some(enc) = sink.encoder else {
+                    return Err(ViewError(format!(
+                        "{}: no frame to save",
+                        self.path.display()
+                    )));
+                };
                 let file = enc
                     .into_inner()
                     .map_err(|e| ViewError(format!("GIF {}: {e}", self.partial.display())))?;
@@ -319,6 +382,24 @@ fn ffmpeg_stderr(child: &mut Child) -> String {
     }
 }
 
+/// `rgb` (`width` x `height`) at half the size, each pixel the mean of a
+/// 2x2 block (an odd last row or column is dropped), into `out`.
+pub fn downscale_half(rgb: &[u8], width: usize, height: usize, out: &mut Vec<u8>) {
+    let (w2, h2) = (width / 2, height / 2);
+    out.clear();
+    out.reserve(w2 * h2 * 3);
+    for y in 0..h2 {
+        for x in 0..w2 {
+            for c in 0..3 {
+                let at = |dx: usize, dy: usize| {
+                    u16::from(rgb[((2 * y + dy) * width + 2 * x + dx) * 3 + c])
+                };
+                out.push(((at(0, 0) + at(1, 0) + at(0, 1) + at(1, 1) + 2) / 4) as u8);
+            }
+        }
+    }
+}
+
 /// Writes one RGB image as PNG.
 pub fn write_png(path: &Path, width: usize, height: usize, rgb: &[u8]) -> Result<(), ViewError> {
     let err =
@@ -373,6 +454,15 @@ mod tests {
         // 5 frames at 50 fps: 10 cs in all.
         assert_eq!(total_cs, 10);
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn downscale_averages_blocks() {
+        // 2x2 RGB: one block, channel means 2.5 -> 3 (rounded), 10, 0.
+        let rgb = [1, 10, 0, 2, 10, 0, 3, 10, 0, 4, 10, 0];
+        let mut out = Vec::new();
+        downscale_half(&rgb, 2, 2, &mut out);
+        assert_eq!(out, vec![3, 10, 0]);
     }
 
     #[test]
