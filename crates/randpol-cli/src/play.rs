@@ -620,10 +620,10 @@ fn bare_mj_step_seconds(seconds: f64) -> Result<f64> {
     let n = (seconds / go2.model.opt().timestep).round() as usize;
     let t0 = Instant::now();
     for _ in 0..n {
-        for i in 0..randpol_go2::NUM_JOINTS {
+        for (i, &target) in target.iter().enumerate() {
             let q = d.qpos()[ids.joint_qpos_adr[i]];
             let qd = d.qvel()[ids.joint_dof_adr[i]];
-            d.ctrl_mut()[ids.actuators[i]] = task.kp * (target[i] - q) - task.kd * qd;
+            d.ctrl_mut()[ids.actuators[i]] = task.kp * (target - q) - task.kd * qd;
         }
         d.step();
     }
