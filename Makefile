@@ -12,8 +12,10 @@ RUN_DIR ?= runs/main-$(STAMP)
 # MuJoCo 3.17.0, the figures' font and Cyclone DDS (the real DDS peers of
 # the transport tests: 11.0.1's Python binding, and the robot's 0.10.2 from
 # Debian's packages under a C peer) into third_party/ (idempotent; see
-# scripts/setup-*.sh).
+# scripts/setup-*.sh); and, as root, the system packages for rendering and
+# video (Mesa's EGL software GL, ffmpeg: scripts/setup-render.sh).
 setup:
+	./scripts/setup-render.sh
 	./scripts/setup-mujoco.sh
 	./scripts/setup-fonts.sh
 	./scripts/setup-cyclonedds.sh

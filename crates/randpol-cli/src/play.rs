@@ -156,11 +156,15 @@ fn load_target(target: &Path, n: usize) -> Result<Loaded> {
         .file_name()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| target.display().to_string());
-    if target.is_dir()
-        && !target.join("checkpoints").is_dir()
-        && let Some(dir) = export_folder(target)
-    {
-        return load_export(&dir, name);
+    if target.is_dir() && !target.join("checkpoints").is_dir() {
+        return match export_folder(target) {
+            Some(dir) => load_export(&dir, name),
+            None => bail!(
+                "{}: neither a run directory (no checkpoints/) nor an export folder (no \
+                 policy.onnx and deploy.toml); play takes those or a checkpoint file",
+                target.display()
+            ),
+        };
     }
     let (ckpt, _) = resolve(target)?;
     let cfg = checkpoint_config(&ckpt)?;

@@ -1,0 +1,69 @@
+#!/usr/bin/env bash
+# Makes sure the machine can draw and encode what `randpol play`, `randpol
+# bench render` and the report's clips need:
+#   - OpenGL over EGL without a display: libEGL (glvnd), Mesa's EGL vendor
+#     and its software rasterizer (llvmpipe), for machines without a GPU;
+#     the renderer loads them at run time, nothing links against them;
+#   - the ffmpeg program, which encodes the MP4s (H.264).
+#
+# These are system packages, not files we can unpack into third_party/:
+# Mesa finds its drivers and vendor files at fixed system paths. As root,
+# the script installs what is missing with apt-get; otherwise it names
+# the packages and stops.
+#
+# Idempotent: when everything is present, it only checks and exits.
+
+set -euo pipefail
+
+PACKAGES=(libegl1 libegl-mesa0 libgl1-mesa-dri ffmpeg)
+
+fail() {
+    printf 'setup-render: error: %s\n' "$1" >&2
+    shift
+    for line in "$@"; do printf '  %s\n' "$line" >&2; done
+    exit 1
+}
+
+have_lib() { ldconfig -p 2>/dev/null | grep -q "$1"; }
+
+missing() {
+    local out=()
+    have_lib 'libEGL.so.1 ' || out+=(libegl1)
+    have_lib 'libEGL_mesa.so.0 ' || out+=(libegl-mesa0)
+    compgen -G '/usr/lib/*/dri/swrast_dri.so' >/dev/null ||
+        compgen -G '/usr/lib/dri/swrast_dri.so' >/dev/null || out+=(libgl1-mesa-dri)
+    command -v ffmpeg >/dev/null 2>&1 || out+=(ffmpeg)
+    echo "${out[@]:-}"
+}
+
+todo="$(missing)"
+if [[ -z "$todo" ]]; then
+    echo "setup-render: EGL, Mesa's software GL and ffmpeg are present"
+    exit 0
+fi
+
+if [[ "$(id -u)" != 0 ]]; then
+    fail "missing system packages for rendering and video: $todo" \
+        "Install them (Debian/Ubuntu: 'sudo apt-get install $todo'), then rerun." \
+        "Without them randpol trains and evaluates as before; play, bench render and the report's clips fail with this list."
+fi
+command -v apt-get >/dev/null 2>&1 ||
+    fail "missing: $todo, and no apt-get to install them with." \
+        "Install the equivalents of Debian's ${PACKAGES[*]} (EGL, Mesa's EGL and DRI drivers, ffmpeg)."
+
+log="$(mktemp)"
+trap 'rm -f "$log"' EXIT
+echo "setup-render: installing $todo (apt-get, as root)"
+# shellcheck disable=SC2086
+if ! DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends $todo >"$log" 2>&1; then
+    echo "setup-render: refreshing the package lists (apt-get update)"
+    apt-get update >>"$log" 2>&1 || true
+    # shellcheck disable=SC2086
+    DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends $todo >>"$log" 2>&1 || {
+        tail -n 30 "$log" >&2
+        fail "apt-get could not install $todo (log above)."
+    }
+fi
+todo="$(missing)"
+[[ -z "$todo" ]] || fail "still missing after apt-get: $todo"
+echo "setup-render: installed; EGL, Mesa's software GL and ffmpeg are present"
