@@ -28,7 +28,7 @@ build: setup
 # trained linear readouts) with its authors' recipe on the flat Go2 task,
 # at 256 envs and without joint friction (go2-flat-randpol-fast: it walks
 # after about 3M env steps), then its evaluation on the fixed command grid
-# and the report (tables and figures).
+# and the report (tables, figures, and a clip of the policy walking).
 run: build
 	./target/release/randpol train --preset go2-flat-randpol-fast --out $(RUN_DIR)
 	./target/release/randpol eval $(RUN_DIR)

@@ -83,6 +83,9 @@ pub struct PlayArgs {
     /// Frames per second: the policy's 50 Hz divided by a whole number.
     #[arg(long, default_value_t = 50.0)]
     pub fps: f64,
+    /// When a .png still is taken (simulated s; default the first frame).
+    #[arg(long, default_value_t = 0.0)]
+    pub still_at: f64,
     /// The camera, turning with the robot: follow (from behind its right
     /// shoulder), side (its right), front, top.
     #[arg(long, default_value = "follow")]
@@ -368,7 +371,8 @@ pub fn run(args: PlayArgs) -> Result<PlayResult> {
             let half = randpol_view::VideoFormat::from_path(v)? == randpol_view::VideoFormat::Gif
                 && w > 480;
             let (vw, vh) = if half { (w / 2, h / 2) } else { (w, h) };
-            writers.push((VideoWriter::create(v, vw, vh, fps)?, half));
+            let still = randpol_view::VideoFormat::from_path(v)? == randpol_view::VideoFormat::Png;
+            writers.push((VideoWriter::create(v, vw, vh, fps)?, half, still));
         }
     }
 
@@ -425,10 +429,14 @@ pub fn run(args: PlayArgs) -> Result<PlayResult> {
             } else {
                 (&frame[..], args.width, args.height)
             };
-            if writers.iter().any(|(_, half)| *half) {
+            if writers.iter().any(|(_, half, _)| *half) {
                 randpol_view::downscale_half(image, iw, ih, &mut small);
             }
-            for (w, half) in &mut writers {
+            for (w, half, still) in &mut writers {
+                // A still keeps the first frame it is given.
+                if *still && t + 1e-9 < args.still_at {
+                    continue;
+                }
                 w.push(if *half { &small } else { image })?;
             }
             result.encode_s += t1.elapsed().as_secs_f64();
@@ -484,7 +492,7 @@ pub fn run(args: PlayArgs) -> Result<PlayResult> {
         result.segments.push(segs);
     }
     print_result(&result, args.envs);
-    for (w, _) in writers {
+    for (w, _, _) in writers {
         let s = w.finish()?;
         println!(
             "wrote {} ({} frames, {}x{}, {:.0} fps, {:.1} MB)",

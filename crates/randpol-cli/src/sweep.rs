@@ -137,6 +137,7 @@ pub fn run(args: SweepArgs) -> Result<i32> {
     crate::report::run(crate::report::ReportArgs {
         run_dirs: dirs,
         out: Some(parent.join("report")),
+        no_clips: false,
     })?;
     Ok(0)
 }

@@ -55,6 +55,10 @@ pub struct ReportArgs {
     /// Output folder (default: <common parent of the run dirs>/report, or ./report).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Leave out the clips (clips/<method>.mp4 and .png: each method's best
+    /// Go2 run walking the hardware protocol).
+    #[arg(long)]
+    pub no_clips: bool,
 }
 
 /// How many finished episodes Table I summarizes, as in the paper.
@@ -196,7 +200,70 @@ pub fn run(args: ReportArgs) -> Result<()> {
         },
         out.display()
     );
+    if !args.no_clips {
+        write_clips(&report, &out);
+    }
     Ok(())
+}
+
+/// Per method, its best Go2 run (the highest evaluated mean reward, else
+/// the highest final training reward) walking the hardware protocol (2 s a
+/// command, no randomization): `clips/<method>.mp4` and a still at the
+/// 1.0 m/s command, `clips/<method>.png`. A clip that cannot be made (no
+/// checkpoint, another task, no renderer) is reported and skipped: the
+/// tables stand without it.
+fn write_clips(report: &Report, out: &Path) {
+    for g in &report.groups {
+        let score = |r: &Run| {
+            r.eval
+                .and_then(|e| e[0])
+                .or_else(|| r.metrics.last(TRAIN_MEAN_REWARD))
+                .unwrap_or(f64::NEG_INFINITY)
+        };
+        let Some(best) = g.runs.iter().max_by(|a, b| score(a).total_cmp(&score(b))) else {
+            continue;
+        };
+        let slug: String = g
+            .label()
+            .chars()
+            .map(|c| {
+                if c.is_ascii_alphanumeric() {
+                    c.to_ascii_lowercase()
+                } else {
+                    '-'
+                }
+            })
+            .collect();
+        let slug = slug
+            .split('-')
+            .filter(|s| !s.is_empty())
+            .collect::<Vec<_>>()
+            .join("-");
+        let dir = out.join("clips");
+        let args = crate::play::PlayArgs {
+            targets: vec![best.dir.clone()],
+            video: vec![
+                dir.join(format!("{slug}.mp4")),
+                dir.join(format!("{slug}.png")),
+            ],
+            commands: None,
+            segment_s: 2.0,
+            terrain: None,
+            no_randomization: true,
+            envs: 1,
+            grid: false,
+            seed: 1000,
+            width: 640,
+            height: 480,
+            fps: 50.0,
+            still_at: 7.0,
+            camera: "follow".into(),
+        };
+        println!("clip of {} ({}):", g.label(), best.dir.display());
+        if let Err(e) = crate::play::run(args) {
+            eprintln!("warning: no clip for {}: {e:#}", g.label());
+        }
+    }
 }
 
 // ---------------------------------------------------------------------------
