@@ -4,7 +4,9 @@
 #   - OpenGL over EGL without a display: libEGL (glvnd), Mesa's EGL vendor
 #     and its software rasterizer (llvmpipe), for machines without a GPU;
 #     the renderer loads them at run time, nothing links against them;
-#   - the ffmpeg program, which encodes the MP4s (H.264).
+#   - the ffmpeg program, which encodes the MP4s (H.264);
+#   - Xvfb and xdotool, with which the viewer's test opens a real window on
+#     a virtual X server and presses keys in it.
 #
 # These are system packages, not files we can unpack into third_party/:
 # Mesa finds its drivers and vendor files at fixed system paths. As root,
@@ -15,7 +17,7 @@
 
 set -euo pipefail
 
-PACKAGES=(libegl1 libegl-mesa0 libgl1-mesa-dri ffmpeg)
+PACKAGES=(libegl1 libegl-mesa0 libgl1-mesa-dri ffmpeg xvfb xdotool)
 
 fail() {
     printf 'setup-render: error: %s\n' "$1" >&2
@@ -24,7 +26,10 @@ fail() {
     exit 1
 }
 
-have_lib() { ldconfig -p 2>/dev/null | grep -q "$1"; }
+# Not `ldconfig -p | grep -q`: grep's early exit kills ldconfig with
+# SIGPIPE, which pipefail turns into "missing".
+LIBS="$(ldconfig -p 2>/dev/null || true)"
+have_lib() { [[ "$LIBS" == *"$1"* ]]; }
 
 missing() {
     local out=()
@@ -33,19 +38,21 @@ missing() {
     compgen -G '/usr/lib/*/dri/swrast_dri.so' >/dev/null ||
         compgen -G '/usr/lib/dri/swrast_dri.so' >/dev/null || out+=(libgl1-mesa-dri)
     command -v ffmpeg >/dev/null 2>&1 || out+=(ffmpeg)
+    command -v Xvfb >/dev/null 2>&1 || out+=(xvfb)
+    command -v xdotool >/dev/null 2>&1 || out+=(xdotool)
     echo "${out[@]:-}"
 }
 
 todo="$(missing)"
 if [[ -z "$todo" ]]; then
-    echo "setup-render: EGL, Mesa's software GL and ffmpeg are present"
+    echo "setup-render: EGL, Mesa's software GL, ffmpeg, Xvfb and xdotool are present"
     exit 0
 fi
 
 if [[ "$(id -u)" != 0 ]]; then
     fail "missing system packages for rendering and video: $todo" \
         "Install them (Debian/Ubuntu: 'sudo apt-get install $todo'), then rerun." \
-        "Without them randpol trains and evaluates as before; play, bench render and the report's clips fail with this list."
+        "Without them randpol trains and evaluates as before; play, bench render and the report's clips fail with this list, and the viewer test is skipped."
 fi
 command -v apt-get >/dev/null 2>&1 ||
     fail "missing: $todo, and no apt-get to install them with." \
@@ -64,6 +71,7 @@ if ! DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends $
         fail "apt-get could not install $todo (log above)."
     }
 fi
+LIBS="$(ldconfig -p 2>/dev/null || true)"
 todo="$(missing)"
 [[ -z "$todo" ]] || fail "still missing after apt-get: $todo"
-echo "setup-render: installed; EGL, Mesa's software GL and ffmpeg are present"
+echo "setup-render: installed; EGL, Mesa's software GL, ffmpeg, Xvfb and xdotool are present"

@@ -83,6 +83,15 @@ pub struct PlayArgs {
     /// Frames per second: the policy's 50 Hz divided by a whole number.
     #[arg(long, default_value_t = 50.0)]
     pub fps: f64,
+    /// An interactive window instead of files: the arrow keys steer the
+    /// command (Up/Down forward velocity, Left/Right yaw rate), Space
+    /// stops, R resets, P pauses, M toggles slow motion (1/4), F saves a
+    /// screenshot, Q or Esc quits. Needs a display (X11 or Wayland).
+    #[arg(long)]
+    pub viewer: bool,
+    /// Where the viewer's screenshots go.
+    #[arg(long, default_value = ".")]
+    pub screenshot_dir: PathBuf,
     /// When a .png still is taken (simulated s; default the first frame).
     #[arg(long, default_value_t = 0.0)]
     pub still_at: f64,
@@ -304,6 +313,9 @@ pub fn run(args: PlayArgs) -> Result<PlayResult> {
         );
     }
     let settings = camera_settings(&args.camera, args.width, args.height)?;
+    if args.viewer && (tiles > 1 || !args.video.is_empty()) {
+        bail!("--viewer shows one robot live: leave out --video, --envs and further targets");
+    }
     // Check the names before any work: a wrong extension fails now.
     for v in &args.video {
         randpol_view::VideoFormat::from_path(v)?;
@@ -349,6 +361,10 @@ pub fn run(args: PlayArgs) -> Result<PlayResult> {
         );
     }
 
+    if args.viewer {
+        let r = robots.pop().expect("one robot");
+        return run_viewer(&args, r, settings);
+    }
     let filming = !args.video.is_empty();
     let mut grid = TileGrid::for_count(tiles, args.width, args.height);
     let mut writers = Vec::new();
@@ -504,6 +520,107 @@ pub fn run(args: PlayArgs) -> Result<PlayResult> {
             s.bytes as f64 / 1e6
         );
     }
+    Ok(result)
+}
+
+/// The viewer: one robot, live, steered from the keyboard, at real time
+/// (or a quarter of it) as far as rendering keeps up.
+fn run_viewer(args: &PlayArgs, mut r: Robot, settings: RenderSettings) -> Result<PlayResult> {
+    use randpol_view::{KeyboardCommand, ViewerAction, ViewerWindow};
+    let font = crate::report::font_file().map_err(anyhow::Error::msg)?;
+    let font = std::fs::read(&font).with_context(|| format!("cannot read {}", font.display()))?;
+    let hud = Hud::new(font, (args.height as f32 / 26.0).clamp(10.0, 28.0))
+        .map_err(anyhow::Error::msg)?;
+    let model = r.env.data(0).model().clone();
+    let mut renderer = Go2Renderer::new(&model, settings, Some(hud))?;
+    let c = &r.env.config().commands;
+    let mut keys = KeyboardCommand::new(c.lin_vel_x_limit, c.ang_vel_z_limit);
+    let mut window = ViewerWindow::open("randpol play", args.width, args.height)?;
+    println!(
+        "viewer: window open ({}x{}); {}",
+        args.width,
+        args.height,
+        randpol_view::KEY_HELP
+    );
+    let dt = r.env.step_dt();
+    let (mut t, mut paused, mut slow, mut shots, mut resets) = (0.0, false, false, 0usize, 0u64);
+    let mut result = PlayResult {
+        names: vec![r.name.clone()],
+        ..Default::default()
+    };
+    let say = |line: String| {
+        use std::io::Write as _;
+        let mut out = std::io::stdout();
+        let _ = writeln!(out, "{line}");
+        let _ = out.flush();
+    };
+    while window.is_open() {
+        let tick = Instant::now();
+        if !paused {
+            if r.env.command(0) != keys.command {
+                r.env.set_command(0, keys.command);
+                r.env.refresh_observations();
+            }
+            r.policy.act(&r.env.buffers().obs, 1, &mut r.actions)?;
+            r.env.step(&r.actions);
+            t += dt;
+            result.frames += 1;
+        }
+        let state = match (paused, slow) {
+            (true, _) => "  [paused]",
+            (false, true) => "  [slow motion 1/4]",
+            _ => "",
+        };
+        let info = FrameInfo {
+            command: keys.command,
+            time_s: t,
+            label: Some(format!("{}{state}", r.name)),
+        };
+        let frame = renderer.render(r.env.data_mut(0), &info)?;
+        let actions = window.show(frame)?;
+        for a in actions {
+            match a {
+                ViewerAction::Quit => {
+                    say("viewer: quit".into());
+                    result.sim_time_s = t;
+                    return Ok(result);
+                }
+                ViewerAction::Pause => paused = !paused,
+                ViewerAction::SlowMotion => slow = !slow,
+                ViewerAction::Reset => {
+                    resets += 1;
+                    r.env.reset(args.seed + resets, false);
+                    say("viewer: reset".into());
+                }
+                ViewerAction::Screenshot => {
+                    shots += 1;
+                    std::fs::create_dir_all(&args.screenshot_dir).with_context(|| {
+                        format!("cannot create {}", args.screenshot_dir.display())
+                    })?;
+                    let path = args
+                        .screenshot_dir
+                        .join(format!("randpol-screenshot-{shots}.png"));
+                    let frame = renderer.render(r.env.data_mut(0), &info)?;
+                    randpol_view::write_png(&path, args.width, args.height, frame)?;
+                    say(format!("viewer: screenshot {}", path.display()));
+                }
+                other => {
+                    if keys.apply(other) {
+                        let [vx, vy, wz] = keys.command;
+                        say(format!(
+                            "viewer: command vx {vx:+.2} vy {vy:+.2} wz {wz:+.2}"
+                        ));
+                    }
+                }
+            }
+        }
+        let period = if slow { 4.0 * dt } else { dt };
+        if let Some(rest) = std::time::Duration::from_secs_f64(period).checked_sub(tick.elapsed()) {
+            std::thread::sleep(rest);
+        }
+    }
+    result.sim_time_s = t;
+    say("viewer: window closed".into());
     Ok(result)
 }
 

@@ -11,6 +11,8 @@
 //!   program), GIF (the `gif` crate) or one PNG still, into a temporary file
 //!   renamed into place when complete, so a killed play leaves no
 //!   half-written video under the asked name.
+//! - [`ViewerWindow`] shows the frames in a window and turns key presses
+//!   into [`ViewerAction`]s; [`KeyboardCommand`] is the command they steer.
 //! - [`CommandTimeline`] is the `--commands` script: when each velocity
 //!   command starts.
 //!
@@ -21,6 +23,7 @@ mod hud;
 mod render;
 mod timeline;
 mod video;
+mod viewer;
 
 pub use hud::Hud;
 pub use render::{
@@ -31,3 +34,4 @@ pub use timeline::{CommandTimeline, TimelineError};
 pub use video::{
     FFMPEG_PACKAGE, VideoFormat, VideoSummary, VideoWriter, downscale_half, write_png,
 };
+pub use viewer::{KEY_HELP, KeyboardCommand, ViewerAction, ViewerWindow, key_action};

@@ -257,6 +257,8 @@ fn write_clips(report: &Report, out: &Path) {
             height: 480,
             fps: 50.0,
             still_at: 7.0,
+            viewer: false,
+            screenshot_dir: PathBuf::from("."),
             camera: "follow".into(),
         };
         println!("clip of {} ({}):", g.label(), best.dir.display());
