@@ -66,21 +66,51 @@ enum Sink {
     Png(Option<Vec<u8>>),
 }
 
-/// A GIF with one palette for the whole clip, learned from the first
-/// frame: the scene's colours barely change (floor, sky, robot, arrows),
-/// and a per-frame palette search (the `gif` crate's `from_rgb_speed`)
-/// cost 46 ms a 640x480 frame, far more than the lookup below.
+/// A GIF with one palette for the whole clip: 232 colours learned
+/// (NeuQuant) from the first frame, and 24 fixed ramps of the arrows'
+/// green and orange and of grey, which the first frame may not show (a
+/// robot at rest has no measured-velocity arrow). The scene's colours
+/// barely change over a clip, and a per-frame palette search (the `gif`
+/// crate's `from_rgb_speed`) cost 46 ms a 640x480 frame.
 struct GifSink {
     file: Option<BufWriter<File>>,
     encoder: Option<gif::Encoder<BufWriter<File>>>,
-    quant: Option<color_quant::NeuQuant>,
+    palette: Vec<[u8; 3]>,
     /// Palette index by 15-bit colour (5 bits a channel), filled on first
     /// sight; `u16::MAX` is not yet looked up.
     lookup: Vec<u16>,
     indices: Vec<u8>,
 }
 
+/// The fixed part of the GIF palette: 8 shades each of the command arrow's
+/// green, the measured arrow's orange, and grey (the overlay's text).
+fn fixed_ramps() -> Vec<[u8; 3]> {
+    let mut out = Vec::with_capacity(24);
+    for base in [
+        [25.0, 217.0, 64.0],
+        [255.0, 128.0, 13.0],
+        [255.0, 255.0, 255.0],
+    ] {
+        for k in 0..8 {
+            let f = 0.3 + 0.1 * f64::from(k);
+            out.push(base.map(|c: f64| (c * f).round() as u8));
+        }
+    }
+    out
+}
+
 impl GifSink {
+    fn nearest(&self, c: [u8; 3]) -> u16 {
+        let d = |p: &[u8; 3]| -> i32 {
+            (0..3)
+                .map(|k| (i32::from(p[k]) - i32::from(c[k])).pow(2))
+                .sum()
+        };
+        (0..self.palette.len())
+            .min_by_key(|&i| d(&self.palette[i]))
+            .expect("a non-empty palette") as u16
+    }
+
     fn write(&mut self, rgb: &[u8], w: u16, h: u16, delay: u16) -> Result<(), String> {
         if self.encoder.is_none() {
             let rgba: Vec<u8> = rgb
@@ -88,16 +118,20 @@ impl GifSink {
                 .flat_map(|p| [p[0], p[1], p[2], 255])
                 .collect();
             // Sample factor 10: every 10th pixel trains the palette.
-            let quant = color_quant::NeuQuant::new(10, 256, &rgba);
-            let palette = quant.color_map_rgb();
+            let quant = color_quant::NeuQuant::new(10, 232, &rgba);
+            self.palette = quant
+                .color_map_rgb()
+                .chunks(3)
+                .map(|c| [c[0], c[1], c[2]])
+                .chain(fixed_ramps())
+                .collect();
+            let flat: Vec<u8> = self.palette.iter().flatten().copied().collect();
             let file = self.file.take().expect("the file until the first frame");
-            let mut enc = gif::Encoder::new(file, w, h, &palette).map_err(|e| e.to_string())?;
+            let mut enc = gif::Encoder::new(file, w, h, &flat).map_err(|e| e.to_string())?;
             enc.set_repeat(gif::Repeat::Infinite)
                 .map_err(|e| e.to_string())?;
             self.encoder = Some(enc);
-            self.quant = Some(quant);
         }
-        let quant = self.quant.as_ref().expect("set with the encoder");
         self.indices.clear();
         for p in rgb.chunks(3) {
             let key = (usize::from(p[0] >> 3) << 10)
@@ -107,7 +141,7 @@ impl GifSink {
             if idx == u16::MAX {
                 // The bucket's centre, so the cached answer fits all of it.
                 let c = |v: u8| (v & !7) | 4;
-                idx = quant.index_of(&[c(p[0]), c(p[1]), c(p[2]), 255]) as u16;
+                idx = self.nearest([c(p[0]), c(p[1]), c(p[2])]);
                 self.lookup[key] = idx;
             }
             self.indices.push(idx as u8);
@@ -224,7 +258,7 @@ impl VideoWriter {
                 Sink::Gif(Box::new(GifSink {
                     file: Some(file),
                     encoder: None,
-                    quant: None,
+                    palette: Vec::new(),
                     lookup: vec![u16::MAX; 1 << 15],
                     indices: Vec::with_capacity(width * height),
                 }))

@@ -150,7 +150,9 @@ fn renders_the_go2_with_arrows_and_writes_videos() {
     }
     let s = g.finish().unwrap();
     assert_eq!(s.frames, 10);
-    let mut dec = gif::DecodeOptions::new()
+    let mut opts = gif::DecodeOptions::new();
+    opts.set_color_output(gif::ColorOutput::RGBA);
+    let mut dec = opts
         .read_info(std::fs::File::open(&gif_path).unwrap())
         .unwrap();
     assert_eq!(
@@ -158,7 +160,21 @@ fn renders_the_go2_with_arrows_and_writes_videos() {
         (w, h)
     );
     let mut n = 0;
-    while dec.read_next_frame().unwrap().is_some() {
+    while let Some(f) = dec.read_next_frame().unwrap() {
+        // Frame 2 shows the measured arrow, which the first frame (whose
+        // colours train the palette) does not: its orange must survive.
+        if n == 2 {
+            let rgb: Vec<u8> = f
+                .buffer
+                .chunks(4)
+                .flat_map(|p| [p[0], p[1], p[2]])
+                .collect();
+            let orange_px = count_near(&rgb, orange, 90.0);
+            assert!(
+                orange_px > 100,
+                "the GIF lost the orange arrow ({orange_px} px)"
+            );
+        }
         n += 1;
     }
     assert_eq!(n, 10);
