@@ -15,11 +15,11 @@ RUN_DIR ?= runs/main-$(STAMP)
 # scripts/setup-*.sh); and, as root, the system packages for rendering and
 # video (Mesa's EGL software GL, ffmpeg: scripts/setup-render.sh).
 setup:
-	./scripts/setup-render.sh
 	./scripts/setup-mujoco.sh
 	./scripts/setup-fonts.sh
 	./scripts/setup-cyclonedds.sh
 	./scripts/setup-cyclonedds-c.sh
+	./scripts/setup-render.sh
 
 build: setup
 	$(CARGO) build --release --locked

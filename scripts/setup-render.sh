@@ -11,7 +11,7 @@
 # These are system packages, not files we can unpack into third_party/:
 # Mesa finds its drivers and vendor files at fixed system paths. As root,
 # the script installs what is missing with apt-get; otherwise it names
-# the packages and stops.
+# the packages (a warning: nothing else in randpol needs them).
 #
 # Idempotent: when everything is present, it only checks and exits.
 
@@ -28,7 +28,9 @@ fail() {
 
 # Not `ldconfig -p | grep -q`: grep's early exit kills ldconfig with
 # SIGPIPE, which pipefail turns into "missing".
-LIBS="$(ldconfig -p 2>/dev/null || true)"
+# ldconfig lives in /sbin, which an ordinary user's PATH may lack.
+LDCONFIG="$(command -v ldconfig || echo /sbin/ldconfig)"
+LIBS="$("$LDCONFIG" -p 2>/dev/null || true)"
 have_lib() { [[ "$LIBS" == *"$1"* ]]; }
 
 missing() {
@@ -50,9 +52,12 @@ if [[ -z "$todo" ]]; then
 fi
 
 if [[ "$(id -u)" != 0 ]]; then
-    fail "missing system packages for rendering and video: $todo" \
-        "Install them (Debian/Ubuntu: 'sudo apt-get install $todo'), then rerun." \
-        "Without them randpol trains and evaluates as before; play, bench render and the report's clips fail with this list, and the viewer test is skipped."
+    # A warning, not a failure: training, evaluation and export need none
+    # of these, so the rest of the setup goes on.
+    printf 'setup-render: warning: missing system packages for rendering and video: %s\n' "$todo" >&2
+    printf '  Install them (Debian/Ubuntu: sudo apt-get install %s).\n' "$todo" >&2
+    printf '  Until then play, bench render and the report clips fail naming them, and the render tests fail.\n' >&2
+    exit 0
 fi
 command -v apt-get >/dev/null 2>&1 ||
     fail "missing: $todo, and no apt-get to install them with." \
@@ -71,7 +76,7 @@ if ! DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends $
         fail "apt-get could not install $todo (log above)."
     }
 fi
-LIBS="$(ldconfig -p 2>/dev/null || true)"
+LIBS="$("$LDCONFIG" -p 2>/dev/null || true)"
 todo="$(missing)"
 [[ -z "$todo" ]] || fail "still missing after apt-get: $todo"
 echo "setup-render: installed; EGL, Mesa's software GL, ffmpeg, Xvfb and xdotool are present"

@@ -295,14 +295,12 @@ pub fn run(args: PlayArgs) -> Result<PlayResult> {
     if args.envs == 0 {
         bail!("--envs must be at least 1");
     }
+    if !(args.segment_s.is_finite() && args.segment_s > 0.0) {
+        bail!("--segment-s must be positive, not {}", args.segment_s);
+    }
     let timeline = match &args.commands {
         Some(text) => CommandTimeline::parse(text, args.segment_s)?,
-        None => {
-            if !(args.segment_s.is_finite() && args.segment_s > 0.0) {
-                bail!("--segment-s must be positive, not {}", args.segment_s);
-            }
-            CommandTimeline::hardware(args.segment_s)
-        }
+        None => CommandTimeline::hardware(args.segment_s),
     };
     let tiles = args.targets.len() * args.envs;
     if tiles > 1 && !args.grid && !args.video.is_empty() {
@@ -321,6 +319,22 @@ pub fn run(args: PlayArgs) -> Result<PlayResult> {
         randpol_view::VideoFormat::from_path(v)?;
     }
 
+    let wants_still = args.video.iter().any(|v| {
+        randpol_view::VideoFormat::from_path(v).ok() == Some(randpol_view::VideoFormat::Png)
+    });
+    if wants_still && !(args.still_at >= 0.0 && args.still_at < timeline.duration_s()) {
+        bail!(
+            "--still-at {}: must lie within the timeline's {} s",
+            args.still_at,
+            timeline.duration_s()
+        );
+    }
+    // The viewer runs until it is closed: no time-out inside it.
+    let episode_s = if args.viewer {
+        1e5
+    } else {
+        timeline.duration_s()
+    };
     let mut robots = Vec::new();
     for t in &args.targets {
         let l = load_target(t, args.envs)?;
@@ -330,7 +344,7 @@ pub fn run(args: PlayArgs) -> Result<PlayResult> {
             args.seed,
             args.no_randomization,
             args.terrain,
-            timeline.duration_s(),
+            episode_s,
         )?;
         robots.push(Robot {
             name: l.name,
@@ -350,9 +364,15 @@ pub fn run(args: PlayArgs) -> Result<PlayResult> {
         bail!("the targets' policies run at different rates; play them one at a time");
     }
     let policy_hz = 1.0 / step_dt;
+    if !(args.fps.is_finite() && args.fps > 0.0 && args.fps <= policy_hz * 1.01) {
+        bail!(
+            "--fps {}: must be above 0 and at most the policy's {policy_hz:.0} Hz",
+            args.fps
+        );
+    }
     let every = (policy_hz / args.fps).round().max(1.0) as usize;
     let fps = policy_hz / every as f64;
-    if (fps - args.fps).abs() > 1e-6 {
+    if (fps - args.fps).abs() > 0.01 * fps {
         bail!(
             "--fps {}: frames come at the policy's {policy_hz:.0} Hz divided by a whole number (e.g. {policy_hz:.0}, {:.0}, {:.1})",
             args.fps,
@@ -508,17 +528,25 @@ pub fn run(args: PlayArgs) -> Result<PlayResult> {
         result.segments.push(segs);
     }
     print_result(&result, args.envs);
+    // Every writer finishes, whatever another's error: dropping an
+    // unfinished one would delete its complete partial file.
+    let mut errors = Vec::new();
     for (w, _, _) in writers {
-        let s = w.finish()?;
-        println!(
-            "wrote {} ({} frames, {}x{}, {:.0} fps, {:.1} MB)",
-            s.path.display(),
-            s.frames,
-            s.width,
-            s.height,
-            s.fps,
-            s.bytes as f64 / 1e6
-        );
+        match w.finish() {
+            Ok(s) => println!(
+                "wrote {} ({} frames, {}x{}, {:.0} fps, {:.1} MB)",
+                s.path.display(),
+                s.frames,
+                s.width,
+                s.height,
+                s.fps,
+                s.bytes as f64 / 1e6
+            ),
+            Err(e) => errors.push(e.to_string()),
+        }
+    }
+    if !errors.is_empty() {
+        bail!("{}", errors.join("; "));
     }
     Ok(result)
 }
@@ -565,6 +593,10 @@ fn run_viewer(args: &PlayArgs, mut r: Robot, settings: RenderSettings) -> Result
             r.env.step(&r.actions);
             t += dt;
             result.frames += 1;
+            if r.env.buffers().terminated[0] != 0 {
+                t = 0.0;
+                say("viewer: reset (the robot fell)".into());
+            }
         }
         let state = match (paused, slow) {
             (true, _) => "  [paused]",
@@ -590,16 +622,23 @@ fn run_viewer(args: &PlayArgs, mut r: Robot, settings: RenderSettings) -> Result
                 ViewerAction::Reset => {
                     resets += 1;
                     r.env.reset(args.seed + resets, false);
+                    t = 0.0;
                     say("viewer: reset".into());
                 }
                 ViewerAction::Screenshot => {
-                    shots += 1;
                     std::fs::create_dir_all(&args.screenshot_dir).with_context(|| {
                         format!("cannot create {}", args.screenshot_dir.display())
                     })?;
-                    let path = args
-                        .screenshot_dir
-                        .join(format!("randpol-screenshot-{shots}.png"));
+                    // The next free name: earlier sessions' shots stay.
+                    let path = loop {
+                        shots += 1;
+                        let p = args
+                            .screenshot_dir
+                            .join(format!("randpol-screenshot-{shots}.png"));
+                        if !p.exists() {
+                            break p;
+                        }
+                    };
                     let frame = renderer.render(r.env.data_mut(0), &info)?;
                     randpol_view::write_png(&path, args.width, args.height, frame)?;
                     say(format!("viewer: screenshot {}", path.display()));
@@ -683,6 +722,9 @@ pub fn bench_render(
         .with_context(|| format!("{}: no policy.onnx and deploy.toml", policy_dir.display()))?;
     let font = crate::report::font_file().map_err(anyhow::Error::msg)?;
     let font = std::fs::read(&font).with_context(|| format!("cannot read {}", font.display()))?;
+    if seconds < 0.1 {
+        bail!("--seconds {seconds}: at least 0.1 (5 frames)");
+    }
     let timeline = CommandTimeline::new(vec![(0.0, [0.5, 0.0, 0.0])], seconds)?;
     let mut rows = Vec::new();
     for &(width, height) in sizes {

@@ -155,8 +155,22 @@ fn bad_input_gets_a_clear_error() {
     );
     fails(
         &["play", export, "--video", "/proc/randpol/x.mp4"],
-        "cannot",
+        "cannot create the folder /proc/randpol",
     );
+    fails(
+        &[
+            "play",
+            export,
+            "--video",
+            out_mp4,
+            "--video",
+            "/tmp/x.png",
+            "--still-at",
+            "99",
+        ],
+        "--still-at 99: must lie within the timeline's 48 s",
+    );
+    fails(&["play", export, "--fps", "0"], "must be above 0");
     fails(
         &["play", export, "--video", "clip.avi"],
         "must end in .mp4, .gif or .png",

@@ -65,8 +65,10 @@ pub struct FrameInfo {
     pub label: Option<String>,
 }
 
-/// The base's velocity as the task measures it: `[vx, vy]` in the heading
-/// frame (the base's yaw only) and the yaw rate `wz` (rad/s), with the yaw.
+/// The base's velocity as the overlay shows it: `[vx, vy]` in the heading
+/// frame (the base's yaw only, so a pitching base does not shorten the
+/// arrow; the task's observation uses the full body frame) and the
+/// body-frame yaw rate `wz` (rad/s), with the yaw.
 fn measured_velocity<M: ModelType>(
     data: &MjData<M>,
     qpos_adr: usize,

@@ -173,6 +173,8 @@ pub struct VideoWriter {
     /// GIF frame delays are whole centiseconds: the running error, so the
     /// clip's length stays right at any rate.
     gif_time_cs: f64,
+    /// Renamed into place by `finish`.
+    done: bool,
 }
 
 fn partial_path(path: &Path) -> PathBuf {
@@ -219,6 +221,10 @@ impl VideoWriter {
                 // Fail here, not at the first frame, when the folder is not
                 // writable (ffmpeg's own message would come late and terse).
                 File::create(&partial).map_err(unwritable)?;
+                // ffmpeg's messages go to a file, not a pipe: a pipe read
+                // only at the end could fill and stall ffmpeg mid-stream.
+                let log_path = ffmpeg_log_path(&partial);
+                let log = File::create(&log_path).map_err(unwritable)?;
                 let mut child = Command::new("ffmpeg")
                     .args(["-hide_banner", "-loglevel", "error", "-y"])
                     .args(["-f", "rawvideo", "-pix_fmt", "rgb24"])
@@ -236,10 +242,11 @@ impl VideoWriter {
                     .arg(&partial)
                     .stdin(Stdio::piped())
                     .stdout(Stdio::null())
-                    .stderr(Stdio::piped())
+                    .stderr(log)
                     .spawn()
                     .map_err(|e| {
                         let _ = std::fs::remove_file(&partial);
+                        let _ = std::fs::remove_file(&log_path);
                         ViewError(format!(
                             "cannot start ffmpeg for {}: {e}. MP4 encoding needs the ffmpeg \
                              program (Debian package {FFMPEG_PACKAGE}; `make setup` installs it \
@@ -278,6 +285,7 @@ impl VideoWriter {
             fps,
             frames: 0,
             gif_time_cs: 0.0,
+            done: false,
         })
     }
 
@@ -297,7 +305,8 @@ impl VideoWriter {
                     .as_mut()
                     .expect("ffmpeg's stdin stays open until finish");
                 if let Err(e) = pipe.write_all(rgb) {
-                    let msg = ffmpeg_stderr(child);
+                    let _ = child.wait();
+                    let msg = ffmpeg_messages(&self.partial);
                     return Err(ViewError(format!(
                         "ffmpeg stopped taking frames for {} ({e}): {msg}",
                         self.path.display()
@@ -331,7 +340,7 @@ impl VideoWriter {
                     .wait()
                     .map_err(|e| ViewError(format!("waiting for ffmpeg: {e}")))?;
                 if !status.success() {
-                    let msg = ffmpeg_stderr(&mut child);
+                    let msg = ffmpeg_messages(&self.partial);
                     return Err(ViewError(format!(
                         "ffmpeg failed on {} ({status}): {msg}",
                         self.path.display()
@@ -364,6 +373,7 @@ impl VideoWriter {
                 write_png(&self.partial, self.width, self.height, &rgb)?;
             }
         }
+        let _ = std::fs::remove_file(ffmpeg_log_path(&self.partial));
         std::fs::rename(&self.partial, &self.path).map_err(|e| {
             ViewError(format!(
                 "cannot move {} to {}: {e}",
@@ -371,6 +381,7 @@ impl VideoWriter {
                 self.path.display()
             ))
         })?;
+        self.done = true;
         let bytes = std::fs::metadata(&self.path).map(|m| m.len()).unwrap_or(0);
         Ok(VideoSummary {
             path: self.path.clone(),
@@ -390,29 +401,36 @@ impl VideoWriter {
 
 impl Drop for VideoWriter {
     /// An unfinished writer (an error, a panic) removes its partial file;
-    /// a finished one has already renamed it.
+    /// a finished one has renamed it (and must not touch that name again:
+    /// another writer may have opened it since).
     fn drop(&mut self) {
+        if self.done {
+            return;
+        }
         if let Sink::Ffmpeg { child, stdin } = &mut self.sink {
             drop(stdin.take());
             let _ = child.kill();
             let _ = child.wait();
         }
         let _ = std::fs::remove_file(&self.partial);
+        let _ = std::fs::remove_file(ffmpeg_log_path(&self.partial));
     }
 }
 
-fn ffmpeg_stderr(child: &mut Child) -> String {
-    use std::io::Read;
-    let _ = child.wait();
-    let mut s = String::new();
-    if let Some(mut e) = child.stderr.take() {
-        let _ = e.read_to_string(&mut s);
-    }
-    let s = s.trim();
-    if s.is_empty() {
+fn ffmpeg_log_path(partial: &Path) -> PathBuf {
+    let mut p = partial.as_os_str().to_owned();
+    p.push(".log");
+    PathBuf::from(p)
+}
+
+/// The last lines ffmpeg wrote for `partial`.
+fn ffmpeg_messages(partial: &Path) -> String {
+    let text = std::fs::read_to_string(ffmpeg_log_path(partial)).unwrap_or_default();
+    let lines: Vec<&str> = text.lines().filter(|l| !l.trim().is_empty()).collect();
+    if lines.is_empty() {
         "no message".into()
     } else {
-        s.to_string()
+        lines[lines.len().saturating_sub(10)..].join("; ")
     }
 }
 

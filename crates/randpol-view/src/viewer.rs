@@ -125,7 +125,7 @@ impl ViewerWindow {
     }
 
     /// Shows `rgb` and returns the actions of the keys pressed since the
-    /// last call (arrow keys repeat while held).
+    /// last call; the arrow keys repeat while held, the others do not.
     pub fn show(&mut self, rgb: &[u8]) -> Result<Vec<ViewerAction>, ViewError> {
         for (p, c) in self.pixels.iter_mut().zip(rgb.chunks(3)) {
             *p = (u32::from(c[0]) << 16) | (u32::from(c[1]) << 8) | u32::from(c[2]);
@@ -133,12 +133,18 @@ impl ViewerWindow {
         self.window
             .update_with_buffer(&self.pixels, self.width, self.height)
             .map_err(|e| ViewError(format!("the viewer's window: {e}")))?;
-        Ok(self
+        let arrows = [Key::Up, Key::Down, Key::Left, Key::Right];
+        let repeated = self
             .window
             .get_keys_pressed(KeyRepeat::Yes)
             .into_iter()
-            .filter_map(key_action)
-            .collect())
+            .filter(|k| arrows.contains(k));
+        let once = self
+            .window
+            .get_keys_pressed(KeyRepeat::No)
+            .into_iter()
+            .filter(|k| !arrows.contains(k));
+        Ok(repeated.chain(once).filter_map(key_action).collect())
     }
 }
 

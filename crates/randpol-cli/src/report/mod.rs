@@ -218,9 +218,17 @@ fn write_clips(report: &Report, out: &Path) {
             r.eval
                 .and_then(|e| e[0])
                 .or_else(|| r.metrics.last(TRAIN_MEAN_REWARD))
+                .filter(|v| v.is_finite())
                 .unwrap_or(f64::NEG_INFINITY)
         };
-        let Some(best) = g.runs.iter().max_by(|a, b| score(a).total_cmp(&score(b))) else {
+        // The walking criterion exists for the Go2 tasks only.
+        let is_go2 = |r: &&Run| r.walking.is_some();
+        let Some(best) = g
+            .runs
+            .iter()
+            .filter(is_go2)
+            .max_by(|a, b| score(a).total_cmp(&score(b)))
+        else {
             continue;
         };
         let slug: String = g
