@@ -67,6 +67,10 @@ pub enum BenchCommand {
     /// without a GPU) at 50 frames a simulated second, against the physics
     /// of the same seconds.
     Render {
+        /// Terrains to render on (rough: the heightfield cropped around the
+        /// robot, as `play` draws it).
+        #[arg(long, value_delimiter = ',', default_value = "flat,rough")]
+        terrains: Vec<String>,
         /// Frame sizes, WIDTHxHEIGHT.
         #[arg(
             long,
@@ -410,7 +414,21 @@ fn one(preset: &str, envs: usize, iterations: usize) -> Result<LearnBench> {
     .map_err(anyhow::Error::msg)
 }
 
-fn bench_render(sizes: &[String], seconds: f64, policy: &Path, json: bool) -> Result<i32> {
+fn bench_render(
+    terrains: &[String],
+    sizes: &[String],
+    seconds: f64,
+    policy: &Path,
+    json: bool,
+) -> Result<i32> {
+    let terrains = terrains
+        .iter()
+        .map(|t| match t.as_str() {
+            "flat" => Ok(crate::play::Terrain::Flat),
+            "rough" => Ok(crate::play::Terrain::Rough),
+            other => anyhow::bail!("--terrains: unknown terrain {other:?} (allowed: flat, rough)"),
+        })
+        .collect::<Result<Vec<_>>>()?;
     let parsed = sizes
         .iter()
         .map(|s| {
@@ -422,7 +440,7 @@ fn bench_render(sizes: &[String], seconds: f64, policy: &Path, json: bool) -> Re
     if !(seconds.is_finite() && seconds > 0.0) {
         anyhow::bail!("--seconds must be positive, not {seconds}");
     }
-    let rows = crate::play::bench_render(policy, &parsed, seconds)?;
+    let rows = crate::play::bench_render(policy, &terrains, &parsed, seconds)?;
     if json {
         println!("{}", serde_json::to_string_pretty(&rows)?);
         return Ok(0);
@@ -434,12 +452,13 @@ fn bench_render(sizes: &[String], seconds: f64, policy: &Path, json: bool) -> Re
     );
     println!();
     println!(
-        "| size | frames | render s | ms / frame | frames / s | sim s per wall s (render) | env step s | bare mj_step s | render / mj_step |"
+        "| terrain | size | frames | render s | ms / frame | frames / s | sim s per wall s (render) | env step s | bare mj_step s | render / mj_step |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|");
     for r in &rows {
         println!(
-            "| {}x{} | {} | {:.2} | {:.1} | {:.1} | {:.2} | {:.3} | {:.3} | {:.0} |",
+            "| {} | {}x{} | {} | {:.2} | {:.1} | {:.1} | {:.2} | {:.3} | {:.3} | {:.0} |",
+            r.terrain,
             r.width,
             r.height,
             r.frames,
@@ -458,11 +477,12 @@ fn bench_render(sizes: &[String], seconds: f64, policy: &Path, json: bool) -> Re
 pub fn run(cmd: BenchCommand) -> Result<i32> {
     match cmd {
         BenchCommand::Render {
+            terrains,
             sizes,
             seconds,
             policy,
             json,
-        } => bench_render(&sizes, seconds, &policy, json),
+        } => bench_render(&terrains, &sizes, seconds, &policy, json),
         BenchCommand::Walk {
             source,
             seeds,

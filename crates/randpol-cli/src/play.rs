@@ -280,12 +280,51 @@ pub struct PlayResult {
     pub sim_time_s: f64,
 }
 
+/// One robot's camera: the renderer and, on the rough terrain, the cropped
+/// copy of the ground it draws instead of the whole map.
+struct Tile {
+    renderer: Go2Renderer,
+    crop: Option<randpol_view::CroppedTerrain>,
+}
+
+impl Tile {
+    fn new(env: &Go2VecEnv, i: usize, settings: RenderSettings, hud: Hud) -> Result<Self> {
+        let crop = match env.terrain() {
+            Some(map) => {
+                let q = env.data(i).qpos();
+                let a = env.ids().root_qpos_adr;
+                Some(randpol_view::CroppedTerrain::new(
+                    map.mujoco_hfield(),
+                    [q[a], q[a + 1]],
+                )?)
+            }
+            None => None,
+        };
+        let renderer = match &crop {
+            Some(c) => Go2Renderer::new(c.model(), settings, Some(hud))?,
+            None => Go2Renderer::new(env.data(i).model(), settings, Some(hud))?,
+        };
+        Ok(Self { renderer, crop })
+    }
+
+    fn render(&mut self, env: &mut Go2VecEnv, i: usize, info: &FrameInfo) -> Result<&[u8]> {
+        Ok(match self.crop.as_mut() {
+            Some(c) => {
+                let data = c.track(env.data(i), &mut self.renderer)?;
+                self.renderer.render(data, info)?
+            }
+            None => self.renderer.render(env.data_mut(i), info)?,
+        })
+    }
+}
+
 struct Robot {
     name: String,
     env: Go2VecEnv,
     policy: PlayPolicy,
     actions: Vec<f32>,
-    renderer: Option<Go2Renderer>,
+    /// One per env when filming.
+    tiles: Vec<Tile>,
     /// Per segment and env: sums of vx, vy, wz and the step count.
     sums: Vec<Vec<[f64; 4]>>,
     falls: Vec<usize>,
@@ -351,7 +390,7 @@ pub fn run(args: PlayArgs) -> Result<PlayResult> {
             actions: vec![0.0; args.envs * randpol_go2::NUM_JOINTS],
             env,
             policy: l.policy,
-            renderer: None,
+            tiles: Vec::new(),
             sums: vec![vec![[0.0; 4]; args.envs]; timeline.entries().len()],
             falls: vec![0; timeline.entries().len()],
         });
@@ -394,9 +433,10 @@ pub fn run(args: PlayArgs) -> Result<PlayResult> {
             std::fs::read(&font).with_context(|| format!("cannot read {}", font.display()))?;
         let px = (args.height as f32 / 26.0).clamp(10.0, 28.0);
         for r in &mut robots {
-            let hud = Hud::new(font.clone(), px).map_err(anyhow::Error::msg)?;
-            let model = r.env.data(0).model().clone();
-            r.renderer = Some(Go2Renderer::new(&model, settings, Some(hud))?);
+            for i in 0..args.envs {
+                let hud = Hud::new(font.clone(), px).map_err(anyhow::Error::msg)?;
+                r.tiles.push(Tile::new(&r.env, i, settings, hud)?);
+            }
         }
         let (w, h) = if tiles > 1 {
             (grid.width(), grid.height())
@@ -433,10 +473,6 @@ pub fn run(args: PlayArgs) -> Result<PlayResult> {
             let t0 = Instant::now();
             let mut k = 0;
             for r in &mut robots {
-                let renderer = r
-                    .renderer
-                    .as_mut()
-                    .expect("a renderer per robot when filming");
                 for i in 0..args.envs {
                     let label = if tiles > 1 {
                         format!("{}  env {i}", r.name)
@@ -448,7 +484,7 @@ pub fn run(args: PlayArgs) -> Result<PlayResult> {
                         time_s: t,
                         label: Some(label),
                     };
-                    let rgb = renderer.render(r.env.data_mut(i), &info)?;
+                    let rgb = r.tiles[i].render(&mut r.env, i, &info)?;
                     if tiles > 1 {
                         grid.place(k, rgb);
                     } else {
@@ -559,8 +595,7 @@ fn run_viewer(args: &PlayArgs, mut r: Robot, settings: RenderSettings) -> Result
     let font = std::fs::read(&font).with_context(|| format!("cannot read {}", font.display()))?;
     let hud = Hud::new(font, (args.height as f32 / 26.0).clamp(10.0, 28.0))
         .map_err(anyhow::Error::msg)?;
-    let model = r.env.data(0).model().clone();
-    let mut renderer = Go2Renderer::new(&model, settings, Some(hud))?;
+    let mut tile = Tile::new(&r.env, 0, settings, hud)?;
     let c = &r.env.config().commands;
     let mut keys = KeyboardCommand::new(c.lin_vel_x_limit, c.ang_vel_z_limit);
     let mut window = ViewerWindow::open("randpol play", args.width, args.height)?;
@@ -608,7 +643,7 @@ fn run_viewer(args: &PlayArgs, mut r: Robot, settings: RenderSettings) -> Result
             time_s: t,
             label: Some(format!("{}{state}", r.name)),
         };
-        let frame = renderer.render(r.env.data_mut(0), &info)?;
+        let frame = tile.render(&mut r.env, 0, &info)?;
         let actions = window.show(frame)?;
         for a in actions {
             match a {
@@ -639,7 +674,7 @@ fn run_viewer(args: &PlayArgs, mut r: Robot, settings: RenderSettings) -> Result
                             break p;
                         }
                     };
-                    let frame = renderer.render(r.env.data_mut(0), &info)?;
+                    let frame = tile.render(&mut r.env, 0, &info)?;
                     randpol_view::write_png(&path, args.width, args.height, frame)?;
                     say(format!("viewer: screenshot {}", path.display()));
                 }
@@ -694,6 +729,7 @@ fn print_result(r: &PlayResult, envs: usize) {
 /// One size of `randpol bench render`.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct RenderRow {
+    pub terrain: String,
     pub width: usize,
     pub height: usize,
     pub frames: usize,
@@ -715,6 +751,7 @@ pub struct RenderRow {
 /// at each size, against the physics of the same seconds.
 pub fn bench_render(
     policy_dir: &Path,
+    terrains: &[Terrain],
     sizes: &[(usize, usize)],
     seconds: f64,
 ) -> Result<Vec<RenderRow>> {
@@ -727,15 +764,17 @@ pub fn bench_render(
     }
     let timeline = CommandTimeline::new(vec![(0.0, [0.5, 0.0, 0.0])], seconds)?;
     let mut rows = Vec::new();
-    for &(width, height) in sizes {
+    for (&terrain, &(width, height)) in terrains
+        .iter()
+        .flat_map(|t| sizes.iter().map(move |s| (t, s)))
+    {
         let mut l = load_export(&dir, String::new())?;
         l.task.threads = 1;
-        let mut env = play_env(&l.task, 1, 1000, true, None, seconds)?;
+        let mut env = play_env(&l.task, 1, 1000, true, Some(terrain), seconds)?;
         let settings = camera_settings("follow", width, height)?;
         let hud = Hud::new(font.clone(), (height as f32 / 26.0).clamp(10.0, 28.0))
             .map_err(anyhow::Error::msg)?;
-        let model = env.data(0).model().clone();
-        let mut renderer = Go2Renderer::new(&model, settings, Some(hud))?;
+        let mut tile = Tile::new(&env, 0, settings, hud)?;
         let mut actions = vec![0.0f32; randpol_go2::NUM_JOINTS];
         let steps = (seconds / env.step_dt()).round() as usize;
         let cmd = timeline.command_at(0.0);
@@ -743,7 +782,7 @@ pub fn bench_render(
         env.refresh_observations();
         // Warm-up: the first frames upload the model's meshes and textures.
         for _ in 0..3 {
-            renderer.render(env.data_mut(0), &FrameInfo::default())?;
+            tile.render(&mut env, 0, &FrameInfo::default())?;
         }
         let (mut render_s, mut simulate_s) = (0.0, 0.0);
         for step in 0..steps {
@@ -753,7 +792,7 @@ pub fn bench_render(
                 time_s: step as f64 * env.step_dt(),
                 label: Some("bench render".into()),
             };
-            renderer.render(env.data_mut(0), &info)?;
+            tile.render(&mut env, 0, &info)?;
             render_s += t0.elapsed().as_secs_f64();
             let t1 = Instant::now();
             l.policy.act(&env.buffers().obs, 1, &mut actions)?;
@@ -763,6 +802,7 @@ pub fn bench_render(
         let mj_step_s = bare_mj_step_seconds(seconds)?;
         let frames = steps;
         rows.push(RenderRow {
+            terrain: format!("{terrain:?}").to_lowercase(),
             width,
             height,
             frames,

@@ -52,11 +52,20 @@
     Mesa's software GL (llvmpipe) on 2 cores, shadows and 4x multisampling
     cost more than the whole rest of a frame (docs/rendering.md).
   -->
+  <!--
+    MuJoCo scales the clipping planes (map znear/zfar) by the model's
+    extent; left to be computed, the rough variant's 160 m heightfield would
+    push the near plane past the follow camera's 1.7 m and clip the robot
+    away. Pinned to the robot's size, the planes are the same on both
+    terrains. Only the renderer reads extent and center.
+  -->
+  <statistic extent="1.5" center="0 0 0.3"/>
+
   <visual>
     <global offwidth="1280" offheight="720" azimuth="150" elevation="-20"/>
     <quality shadowsize="0" offsamples="0"/>
     <headlight ambient="0.35 0.35 0.35" diffuse="0.55 0.55 0.55" specular="0.1 0.1 0.1"/>
-    <map znear="0.01" zfar="60"/>
+    <map znear="0.02" zfar="40"/>
   </visual>
 
   <asset>

@@ -301,3 +301,51 @@ fn joint_frictionloss_constant_matches_the_model() {
         );
     }
 }
+
+/// The MJCF with everything only pictures use taken out: the statistic
+/// and visual blocks, the first asset block (sky, floor and body
+/// materials) and every `material="..."` attribute.
+fn without_visuals(xml: &str) -> String {
+    let cut = |s: &str, from: &str, to: &str| -> String {
+        let a = s
+            .find(from)
+            .unwrap_or_else(|| panic!("no {from} in the MJCF"));
+        let b = a + s[a..].find(to).unwrap() + to.len();
+        format!("{}{}", &s[..a], &s[b..])
+    };
+    let mut s = cut(xml, "<statistic", "/>");
+    s = cut(&s, "<visual>", "</visual>");
+    s = cut(&s, "<asset>", "</asset>");
+    while let Some(a) = s.find(" material=\"") {
+        let b = a + 11 + s[a + 11..].find('"').unwrap() + 1;
+        s = format!("{}{}", &s[..a], &s[b..]);
+    }
+    s
+}
+
+#[test]
+fn the_visual_settings_leave_the_physics_bit_identical() {
+    let plain = without_visuals(GO2_XML);
+    assert!(!plain.contains("material=") && !plain.contains("<visual>"));
+    let a = load();
+    let b = Go2Model::from_xml_str(&plain).unwrap();
+    let run = |go2: &Go2Model| {
+        let mut d = MjData::new(&go2.model);
+        d.reset_keyframe(go2.ids.home_key).unwrap();
+        // A trot-like swing of the thighs: contacts made and broken.
+        for k in 0..400 {
+            let mut target = DEFAULT_POSE;
+            let phase = (k as f64 * 0.05).sin() * 0.3;
+            target[4] += phase;
+            target[7] += phase;
+            target[5] -= phase;
+            target[6] -= phase;
+            pd_step(&mut d, &go2.ids, &target);
+        }
+        (d.qpos().to_vec(), d.qvel().to_vec())
+    };
+    let (qa, va) = run(&a);
+    let (qb, vb) = run(&b);
+    assert_eq!(qa, qb, "positions differ");
+    assert_eq!(va, vb, "velocities differ");
+}

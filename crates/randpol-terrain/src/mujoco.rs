@@ -45,6 +45,41 @@ impl MujocoHfield {
         ]
     }
 
+    /// The samples within `half_m` metres (in x and in y) of `center`, as a
+    /// smaller hfield with the same spacing, heights and base: a picture
+    /// of the ground near a robot, which the renderer can draw every frame
+    /// where the whole map (millions of samples) it cannot. The window is
+    /// clamped to the map and keeps at least 2 samples a side.
+    pub fn crop(&self, center: [f64; 2], half_m: f64) -> MujocoHfield {
+        let dx = 2.0 * self.size[0] / (self.ncol - 1) as f64;
+        let dy = 2.0 * self.size[1] / (self.nrow - 1) as f64;
+        let window = |c: f64, lo: f64, step: f64, n: usize| {
+            let first = ((c - half_m - lo) / step)
+                .floor()
+                .clamp(0.0, (n - 2) as f64) as usize;
+            let last = ((c + half_m - lo) / step)
+                .ceil()
+                .clamp((first + 1) as f64, (n - 1) as f64) as usize;
+            (first, last)
+        };
+        let (c0, c1) = window(center[0], self.pos[0] - self.size[0], dx, self.ncol);
+        let (r0, r1) = window(center[1], self.pos[1] - self.size[1], dy, self.nrow);
+        let (ncol, nrow) = (c1 - c0 + 1, r1 - r0 + 1);
+        let (x0, y0) = (self.sample_xy(r0, c0)[0], self.sample_xy(r0, c0)[1]);
+        let (hx, hy) = (dx * (ncol - 1) as f64 / 2.0, dy * (nrow - 1) as f64 / 2.0);
+        let mut data = Vec::with_capacity(nrow * ncol);
+        for r in r0..=r1 {
+            data.extend_from_slice(&self.data[r * self.ncol + c0..=r * self.ncol + c1]);
+        }
+        MujocoHfield {
+            nrow,
+            ncol,
+            size: [hx, hy, self.size[2], self.size[3]],
+            pos: [x0 + hx, y0 + hy, self.pos[2]],
+            data,
+        }
+    }
+
     /// `<hfield .../>` for `<asset>`, without data: with nrow and ncol but no
     /// `elevation` MuJoCo allocates zeros, and the env copies [`Self::data`]
     /// into `hfield_data` at `hfield_adr` after compiling (once: the model is

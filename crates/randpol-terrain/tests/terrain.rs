@@ -648,3 +648,57 @@ fn curriculum_state_resumes() {
     assert_eq!(resumed.levels(), c.levels());
     assert!((c.mean_level() - c.levels().iter().sum::<usize>() as f64 / 300.0).abs() < 1e-12);
 }
+
+#[test]
+fn a_crop_keeps_every_sample_where_it_was() {
+    let map = default_map();
+    let hf = map.mujoco_hfield();
+    let c = hf.crop([3.3, -7.1], 2.0);
+    // 0.1 m spacing: 4 m and a sample or two, either way.
+    assert!(
+        (41..=42).contains(&c.ncol) && (41..=42).contains(&c.nrow),
+        "{} x {}",
+        c.nrow,
+        c.ncol
+    );
+    assert_eq!(c.data.len(), c.nrow * c.ncol);
+    assert_eq!(
+        (c.size[2], c.size[3], c.pos[2]),
+        (hf.size[2], hf.size[3], hf.pos[2])
+    );
+    // Every cropped sample has the full map's position and height.
+    let (r0, c0) = {
+        let [x, y] = c.sample_xy(0, 0);
+        let [fx0, fy0] = hf.sample_xy(0, 0);
+        (
+            ((y - fy0) / 0.1).round() as usize,
+            ((x - fx0) / 0.1).round() as usize,
+        )
+    };
+    for r in [0, c.nrow / 2, c.nrow - 1] {
+        for k in [0, c.ncol / 3, c.ncol - 1] {
+            let (a, b) = (c.sample_xy(r, k), hf.sample_xy(r0 + r, c0 + k));
+            assert!(
+                (a[0] - b[0]).abs() < 1e-9 && (a[1] - b[1]).abs() < 1e-9,
+                "{a:?} vs {b:?}"
+            );
+            assert_eq!(c.height(r, k), hf.height(r0 + r, c0 + k));
+        }
+    }
+    // The window covers the centre.
+    let [x0, y0] = c.sample_xy(0, 0);
+    let [x1, y1] = c.sample_xy(c.nrow - 1, c.ncol - 1);
+    let e = 1e-9;
+    assert!(
+        x0 <= 1.3 + e && x1 >= 5.3 - e && y0 <= -9.1 + e && y1 >= -5.1 - e,
+        "{x0} {x1} {y0} {y1}"
+    );
+    // At the map's edge it is clamped, never out of range.
+    let edge = hf.crop([1e4, -1e4], 2.0);
+    assert!(edge.ncol >= 2 && edge.nrow >= 2);
+    let (a, b) = (
+        edge.sample_xy(0, edge.ncol - 1)[0],
+        hf.sample_xy(0, hf.ncol - 1)[0],
+    );
+    assert!((a - b).abs() < 1e-9, "{a} vs {b}");
+}

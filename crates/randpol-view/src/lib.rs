@@ -7,6 +7,8 @@
 //!   base, the commanded and the measured base velocity as arrows, and a
 //!   text overlay ([`Hud`]). [`TileGrid`] lays several robots' frames side
 //!   by side.
+//! - [`CroppedTerrain`] stands in for the rough terrain in pictures: the
+//!   ground near the robot only, moved as it walks.
 //! - [`VideoWriter`] writes frames as MP4 (H.264 through the `ffmpeg`
 //!   program), GIF (the `gif` crate) or one PNG still, into a temporary file
 //!   renamed into place when complete, so a killed play leaves no
@@ -21,6 +23,7 @@
 
 mod hud;
 mod render;
+mod terrain_view;
 mod timeline;
 mod video;
 mod viewer;
@@ -30,6 +33,7 @@ pub use render::{
     FrameInfo, Go2Renderer, RenderSettings, SOFTWARE_GL_PACKAGES, TileGrid, ViewError,
     base_velocity,
 };
+pub use terrain_view::{CROP_HALF_M, CroppedTerrain};
 pub use timeline::{CommandTimeline, TimelineError};
 pub use video::{
     FFMPEG_PACKAGE, VideoFormat, VideoSummary, VideoWriter, downscale_half, write_png,

@@ -163,6 +163,14 @@ impl Go2Renderer {
         })
     }
 
+    /// Uploads `model`'s heightfield again after its data changed in place
+    /// (the GL context keeps its own copy).
+    pub fn reload_heightfield(&mut self, model: &MjModel) -> Result<(), ViewError> {
+        self.renderer
+            .update_hfields_from(model)
+            .map_err(|e| ViewError(format!("re-uploading the heightfield: {e}")))
+    }
+
     pub fn settings(&self) -> &RenderSettings {
         &self.settings
     }

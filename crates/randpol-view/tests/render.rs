@@ -229,3 +229,72 @@ fn a_frame_larger_than_the_model_allows_is_refused() {
     let err = Go2Renderer::new(&go2.model, settings, None).err().unwrap();
     assert!(err.0.contains("offscreen size 1280x720"), "{err}");
 }
+
+#[test]
+fn the_rough_terrain_is_drawn_cropped_around_the_robot() {
+    use randpol_core::env::VecEnv;
+    use randpol_go2::{Go2TaskConfig, Go2VecEnv, TaskVariant};
+    let cfg = Go2TaskConfig {
+        variant: TaskVariant::Rough,
+        num_envs: 1,
+        threads: 1,
+        ..Default::default()
+    };
+    let mut env = Go2VecEnv::new(&cfg).unwrap();
+    env.reset(3, false);
+    let ids = env.ids().clone();
+    let q = env.data(0).qpos().to_vec();
+    let xy = [q[ids.root_qpos_adr], q[ids.root_qpos_adr + 1]];
+    let full = env.terrain().unwrap().mujoco_hfield();
+    let (full_n, full_size) = (full.nrow * full.ncol, full.size);
+    let mut crop = randpol_view::CroppedTerrain::new(full, xy).unwrap();
+    let m = crop.model();
+    // About 16 m a side at 0.1 m, not the whole map.
+    assert!(
+        m.nhfielddata() as usize * 100 < full_n,
+        "{} of {full_n}",
+        m.nhfielddata()
+    );
+    assert!(m.hfield_size()[0][0] < full_size[0] / 4.0);
+
+    let settings = RenderSettings {
+        width: 320,
+        height: 240,
+        ..Default::default()
+    };
+    let mut r = Go2Renderer::new(crop.model(), settings, None).unwrap();
+    let info = FrameInfo::default();
+    let (w, h) = (settings.width, settings.height);
+    let data = crop.track(env.data(0), &mut r).unwrap();
+    let frame = r.render(data, &info).unwrap().to_vec();
+    // The robot stands in the middle of the frame: not clipped by the
+    // near plane (which MuJoCo scales with the model's extent).
+    let centre = mean_rgb(&frame, w, w / 2 - 15..w / 2 + 15, h / 2 - 10..h / 2 + 10);
+    let sky = mean_rgb(&frame, w, 0..w, 0..8);
+    assert!(
+        dist(centre, sky) > 60.0,
+        "centre {centre:?} looks like the sky {sky:?}"
+    );
+    assert!(
+        centre.iter().all(|&c| c < 110.0),
+        "the centre {centre:?} is not the dark robot"
+    );
+
+    // Carried 6 m away (past the middle half of the window), the window
+    // follows: the robot is still drawn on ground.
+    let mut moved = env.data(0).qpos().to_vec();
+    moved[ids.root_qpos_adr] += 6.0;
+    env.data_mut(0).qpos_mut().copy_from_slice(&moved);
+    let data = crop.track(env.data(0), &mut r).unwrap();
+    let frame = r.render(data, &info).unwrap().to_vec();
+    let centre = mean_rgb(&frame, w, w / 2 - 15..w / 2 + 15, h / 2 - 10..h / 2 + 10);
+    assert!(
+        centre.iter().all(|&c| c < 110.0),
+        "after the move: centre {centre:?}"
+    );
+    let floor = mean_rgb(&frame, w, 0..20, h - 20..h);
+    assert!(
+        dist(floor, sky) > 30.0,
+        "no ground under the moved robot: {floor:?}"
+    );
+}

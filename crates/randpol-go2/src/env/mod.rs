@@ -115,7 +115,7 @@ pub use observations::{
 };
 pub use randomization::{BucketParams, restitution_to_dampratio};
 pub use terminations::{TERMINATION_NAMES, TILT_LIMIT, Termination, Terminations};
-pub use terrain::terrain_model;
+pub use terrain::{hfield_model, terrain_model};
 
 use contacts::{ContactHistory, GeomClass};
 use logs::Logs;

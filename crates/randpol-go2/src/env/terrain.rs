@@ -12,11 +12,16 @@ use crate::{GO2_XML, Go2Model, names};
 /// The heights are copied into `hfield_data` after compiling: as XML text
 /// they would be ~20 MB to parse.
 pub fn terrain_model(map: &TerrainMap) -> Result<Go2Model, String> {
+    hfield_model(&map.mujoco_hfield())
+}
+
+/// The Go2 MJCF on the heightfield `hf` (a whole map, or a crop of one for
+/// pictures: [`MujocoHfield::crop`](randpol_terrain::MujocoHfield::crop)).
+pub fn hfield_model(hf: &randpol_terrain::MujocoHfield) -> Result<Go2Model, String> {
     const PLANE: &str = r#"<geom name="floor" type="plane" size="0 0 0.05" contype="1" conaffinity="0" material="ground"/>"#;
     if !GO2_XML.contains(PLANE) {
         return Err("go2: the MJCF's floor geom changed; update terrain_model".into());
     }
-    let hf = map.mujoco_hfield();
     let geom = hf.mjcf_geom(
         names::FLOOR_GEOM,
         "terrain",
