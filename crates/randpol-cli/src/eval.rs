@@ -194,14 +194,15 @@ pub fn eval_grid() -> Vec<[f64; 3]> {
         .collect()
 }
 
-/// The evaluation grid, one command per env for its whole episode: env `i`
-/// holds command `i % 25`, no resampling, no standing envs, no curriculum.
-pub fn go2_grid_env(
+/// `task` for `n` envs whose commands the caller sets: the curriculum off
+/// (its limits from the start), no standing envs, no resampling within an
+/// episode, and optionally no randomization or observation noise. Shared by
+/// the evaluation grid and `randpol play`.
+pub fn held_command_task(
     task: &randpol_go2::Go2TaskConfig,
     n: usize,
-    seed: u64,
     no_randomization: bool,
-) -> Result<Go2VecEnv> {
+) -> randpol_go2::Go2TaskConfig {
     let mut t = task.clone();
     t.num_envs = n;
     let c = &mut t.commands;
@@ -215,6 +216,18 @@ pub fn go2_grid_env(
         t.randomization.switch_off();
         t.observation_noise = false;
     }
+    t
+}
+
+/// The evaluation grid, one command per env for its whole episode: env `i`
+/// holds command `i % 25`, no resampling, no standing envs, no curriculum.
+pub fn go2_grid_env(
+    task: &randpol_go2::Go2TaskConfig,
+    n: usize,
+    seed: u64,
+    no_randomization: bool,
+) -> Result<Go2VecEnv> {
+    let t = held_command_task(task, n, no_randomization);
     let mut env = Go2VecEnv::new(&t).map_err(|e| anyhow::anyhow!("Go2 task: {e}"))?;
     env.reset(seed, false);
     let grid = eval_grid();

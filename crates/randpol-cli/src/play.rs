@@ -233,7 +233,6 @@ pub fn play_env(
     duration_s: f64,
 ) -> Result<Go2VecEnv> {
     let mut t = task.clone();
-    t.num_envs = n;
     t.threads = t.threads.min(n).max(1);
     if let Some(v) = terrain {
         t.variant = match v {
@@ -241,17 +240,8 @@ pub fn play_env(
             Terrain::Rough => TaskVariant::Rough,
         };
     }
-    let c = &mut t.commands;
-    c.curriculum = false;
-    c.lin_vel_x_init = c.lin_vel_x_limit;
-    c.ang_vel_z_init = c.ang_vel_z_limit;
-    c.standing_fraction = 0.0;
     t.episode_length_s = duration_s + 1.0;
-    c.resampling_time_s = t.episode_length_s + 1.0;
-    if no_randomization {
-        t.randomization.switch_off();
-        t.observation_noise = false;
-    }
+    let t = crate::eval::held_command_task(&t, n, no_randomization);
     let mut env = Go2VecEnv::new(&t).map_err(|e| anyhow::anyhow!("Go2 task: {e}"))?;
     env.reset(seed, false);
     Ok(env)
