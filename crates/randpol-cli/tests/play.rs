@@ -126,6 +126,32 @@ fn films_a_run_directorys_robots_side_by_side() {
     assert!(out.contains("run (iteration 1)"), "{out}");
     // 3 tiles: a 2 x 2 grid of 160 x 120.
     assert_eq!(common::png_size(&png), (320, 240));
+
+    // The report's clip without ffmpeg: a warning naming it, and the
+    // still made anyway.
+    let report = dir.join("report");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_randpol"))
+        .args([
+            "report",
+            run.to_str().unwrap(),
+            "--out",
+            report.to_str().unwrap(),
+        ])
+        .env("PATH", "/nonexistent")
+        .output()
+        .unwrap();
+    let (ok, _, err) = common::outcome(&out);
+    assert!(ok, "{err}");
+    assert!(
+        err.contains("cannot start ffmpeg") && err.contains("Debian package ffmpeg"),
+        "{err}"
+    );
+    let clips = report.join("clips");
+    assert!(!clips.join("randpol-closed-form-critic.mp4").exists());
+    assert_eq!(
+        common::png_size(&clips.join("randpol-closed-form-critic.png")),
+        (640, 480)
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

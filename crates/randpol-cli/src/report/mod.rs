@@ -213,6 +213,7 @@ pub fn run(args: ReportArgs) -> Result<()> {
 /// checkpoint, another task, no renderer) is reported and skipped: the
 /// tables stand without it.
 fn write_clips(report: &Report, out: &Path) {
+    use crate::play::PlayArgs;
     for g in &report.groups {
         let score = |r: &Run| {
             r.eval
@@ -248,7 +249,7 @@ fn write_clips(report: &Report, out: &Path) {
             .collect::<Vec<_>>()
             .join("-");
         let dir = out.join("clips");
-        let args = crate::play::PlayArgs {
+        let args = PlayArgs {
             targets: vec![best.dir.clone()],
             video: vec![
                 dir.join(format!("{slug}.mp4")),
@@ -270,8 +271,17 @@ fn write_clips(report: &Report, out: &Path) {
             camera: "follow".into(),
         };
         println!("clip of {} ({}):", g.label(), best.dir.display());
-        if let Err(e) = crate::play::run(args) {
+        if let Err(e) = crate::play::run(args.clone()) {
             eprintln!("warning: no clip for {}: {e:#}", g.label());
+            // Without ffmpeg the MP4 fails before any frame; the still
+            // needs only the renderer.
+            let still = PlayArgs {
+                video: args.video[1..].to_vec(),
+                ..args
+            };
+            if let Err(e) = crate::play::run(still) {
+                eprintln!("warning: no still either for {}: {e:#}", g.label());
+            }
         }
     }
 }
