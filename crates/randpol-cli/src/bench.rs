@@ -69,8 +69,8 @@ pub enum BenchCommand {
     Render {
         /// Terrains to render on (rough: the heightfield cropped around the
         /// robot, as `play` draws it).
-        #[arg(long, value_delimiter = ',', default_value = "flat,rough")]
-        terrains: Vec<String>,
+        #[arg(long, value_enum, value_delimiter = ',', default_value = "flat,rough")]
+        terrains: Vec<crate::play::Terrain>,
         /// Frame sizes, WIDTHxHEIGHT.
         #[arg(
             long,
@@ -268,9 +268,10 @@ fn host_model() -> String {
         .unwrap_or_else(|| "unknown CPU".into())
 }
 
-/// The walking rows' driver: the exported policy on every env's
-/// observation row, one row at a time (tract's graph takes `[1, 45]`).
-struct ExportedPolicy {
+/// An exported policy on every env's observation row, one row at a time
+/// (tract's graph takes `[1, 45]`): the walking rows' driver, and
+/// `randpol play`'s for an export folder.
+pub(crate) struct ExportedPolicy {
     onnx: randpol_deploy::OnnxPolicy,
 }
 
@@ -284,7 +285,11 @@ impl ExportedPolicy {
         Ok(Self { onnx })
     }
 
-    fn act(&mut self, obs: &[f32], actions: &mut [f32]) -> Result<(), String> {
+    pub(crate) fn new(onnx: randpol_deploy::OnnxPolicy) -> Self {
+        Self { onnx }
+    }
+
+    pub(crate) fn act(&mut self, obs: &[f32], actions: &mut [f32]) -> Result<(), String> {
         use randpol_deploy::Policy;
         let d = self.onnx.obs_dim();
         for (o, a) in obs
@@ -415,20 +420,12 @@ fn one(preset: &str, envs: usize, iterations: usize) -> Result<LearnBench> {
 }
 
 fn bench_render(
-    terrains: &[String],
+    terrains: &[crate::play::Terrain],
     sizes: &[String],
     seconds: f64,
     policy: &Path,
     json: bool,
 ) -> Result<i32> {
-    let terrains = terrains
-        .iter()
-        .map(|t| match t.as_str() {
-            "flat" => Ok(crate::play::Terrain::Flat),
-            "rough" => Ok(crate::play::Terrain::Rough),
-            other => anyhow::bail!("--terrains: unknown terrain {other:?} (allowed: flat, rough)"),
-        })
-        .collect::<Result<Vec<_>>>()?;
     let parsed = sizes
         .iter()
         .map(|s| {
@@ -440,7 +437,7 @@ fn bench_render(
     if !(seconds.is_finite() && seconds > 0.0) {
         anyhow::bail!("--seconds must be positive, not {seconds}");
     }
-    let rows = crate::play::bench_render(policy, &terrains, &parsed, seconds)?;
+    let rows = crate::play::bench_render(policy, terrains, &parsed, seconds)?;
     if json {
         println!("{}", serde_json::to_string_pretty(&rows)?);
         return Ok(0);

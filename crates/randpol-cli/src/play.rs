@@ -25,10 +25,13 @@ use clap::{Args, ValueEnum};
 use randpol_core::checkpoint::InferencePolicy;
 use randpol_core::env::VecEnv;
 use randpol_go2::{Go2TaskConfig, Go2VecEnv, TaskVariant};
+use randpol_view::MujocoHfield;
 use randpol_view::{
-    CommandTimeline, FrameInfo, Go2Renderer, Hud, RenderSettings, TileGrid, VideoWriter,
+    CommandTimeline, FrameInfo, Go2Renderer, Hud, RenderSettings, TileGrid, VideoFormat,
+    VideoWriter,
 };
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use std::time::Instant;
 
 use crate::eval::{checkpoint_config, checkpoint_policy, resolve};
@@ -38,6 +41,15 @@ use crate::tasks::TaskConfig;
 pub enum Terrain {
     Flat,
     Rough,
+}
+
+impl From<Terrain> for TaskVariant {
+    fn from(t: Terrain) -> Self {
+        match t {
+            Terrain::Flat => TaskVariant::Flat,
+            Terrain::Rough => TaskVariant::Rough,
+        }
+    }
 }
 
 #[derive(Args, Debug, Clone)]
@@ -126,24 +138,16 @@ pub fn camera_settings(name: &str, width: usize, height: usize) -> Result<Render
 /// The policy of one target.
 enum PlayPolicy {
     Checkpoint(Box<InferencePolicy>),
-    Exported(Box<randpol_deploy::policy::OnnxPolicy>),
+    Exported(Box<crate::bench::ExportedPolicy>),
 }
 
 impl PlayPolicy {
     fn act(&mut self, obs: &[f32], n: usize, actions: &mut [f32]) -> Result<()> {
         match self {
             PlayPolicy::Checkpoint(p) => p.mean_actions(obs, n, actions),
-            PlayPolicy::Exported(p) => {
-                use randpol_deploy::policy::Policy;
-                let d = p.obs_dim();
-                for (o, a) in obs
-                    .chunks(d)
-                    .zip(actions.chunks_mut(randpol_go2::NUM_JOINTS))
-                {
-                    p.act(o, a)
-                        .map_err(|e| anyhow::anyhow!("policy.onnx: {e}"))?;
-                }
-            }
+            PlayPolicy::Exported(p) => p
+                .act(obs, actions)
+                .map_err(|e| anyhow::anyhow!("policy.onnx: {e}"))?,
         }
         Ok(())
     }
@@ -218,7 +222,7 @@ fn load_export(dir: &Path, name: String) -> Result<Loaded> {
     Ok(Loaded {
         name: format!("{name} (export)"),
         task,
-        policy: PlayPolicy::Exported(Box::new(onnx)),
+        policy: PlayPolicy::Exported(Box::new(crate::bench::ExportedPolicy::new(onnx))),
     })
 }
 
@@ -235,10 +239,7 @@ pub fn play_env(
     let mut t = task.clone();
     t.threads = t.threads.min(n).max(1);
     if let Some(v) = terrain {
-        t.variant = match v {
-            Terrain::Flat => TaskVariant::Flat,
-            Terrain::Rough => TaskVariant::Rough,
-        };
+        t.variant = v.into();
     }
     t.episode_length_s = duration_s + 1.0;
     let t = crate::eval::held_command_task(&t, n, no_randomization);
@@ -270,6 +271,22 @@ pub struct PlayResult {
     pub sim_time_s: f64,
 }
 
+/// The overlay's font file (the figures' DejaVu Sans), read.
+fn overlay_font() -> Result<Vec<u8>> {
+    let path = crate::report::font_file().map_err(anyhow::Error::msg)?;
+    std::fs::read(&path).with_context(|| format!("cannot read {}", path.display()))
+}
+
+/// The overlay for frames `height` pixels high: text a 26th of that.
+fn hud(font: &[u8], height: usize) -> Result<Hud> {
+    Hud::new(font.to_vec(), (height as f32 / 26.0).clamp(10.0, 28.0)).map_err(anyhow::Error::msg)
+}
+
+/// The rough terrain's whole heightfield, for the tiles' crops.
+fn ground_of(env: &Go2VecEnv) -> Option<Arc<MujocoHfield>> {
+    env.terrain().map(|m| Arc::new(m.mujoco_hfield()))
+}
+
 /// One robot's camera: the renderer and, on the rough terrain, the cropped
 /// copy of the ground it draws instead of the whole map.
 struct Tile {
@@ -278,13 +295,20 @@ struct Tile {
 }
 
 impl Tile {
-    fn new(env: &Go2VecEnv, i: usize, settings: RenderSettings, hud: Hud) -> Result<Self> {
-        let crop = match env.terrain() {
-            Some(map) => {
+    /// `ground` is [`ground_of`] `env`, made once for all its tiles.
+    fn new(
+        env: &Go2VecEnv,
+        i: usize,
+        settings: RenderSettings,
+        hud: Hud,
+        ground: Option<&Arc<MujocoHfield>>,
+    ) -> Result<Self> {
+        let crop = match ground {
+            Some(full) => {
                 let q = env.data(i).qpos();
                 let a = env.ids().root_qpos_adr;
                 Some(randpol_view::CroppedTerrain::new(
-                    map.mujoco_hfield(),
+                    full.clone(),
                     [q[a], q[a + 1]],
                 )?)
             }
@@ -343,15 +367,15 @@ pub fn run(args: PlayArgs) -> Result<PlayResult> {
     if args.viewer && (tiles > 1 || !args.video.is_empty()) {
         bail!("--viewer shows one robot live: leave out --video, --envs and further targets");
     }
-    // Check the names before any work: a wrong extension fails now.
-    for v in &args.video {
-        randpol_view::VideoFormat::from_path(v)?;
-    }
-
-    let wants_still = args.video.iter().any(|v| {
-        randpol_view::VideoFormat::from_path(v).ok() == Some(randpol_view::VideoFormat::Png)
-    });
-    if wants_still && !(args.still_at >= 0.0 && args.still_at < timeline.duration_s()) {
+    // The names before any work: a wrong extension fails now.
+    let formats = args
+        .video
+        .iter()
+        .map(|v| VideoFormat::from_path(v))
+        .collect::<Result<Vec<_>, _>>()?;
+    if formats.contains(&VideoFormat::Png)
+        && !(args.still_at >= 0.0 && args.still_at < timeline.duration_s())
+    {
         bail!(
             "--still-at {}: must lie within the timeline's {} s",
             args.still_at,
@@ -418,26 +442,20 @@ pub fn run(args: PlayArgs) -> Result<PlayResult> {
     let mut grid = TileGrid::for_count(tiles, args.width, args.height);
     let mut writers = Vec::new();
     if filming {
-        let font = crate::report::font_file().map_err(anyhow::Error::msg)?;
-        let font =
-            std::fs::read(&font).with_context(|| format!("cannot read {}", font.display()))?;
-        let px = (args.height as f32 / 26.0).clamp(10.0, 28.0);
+        let font = overlay_font()?;
         for r in &mut robots {
+            let ground = ground_of(&r.env);
             for i in 0..args.envs {
-                let hud = Hud::new(font.clone(), px).map_err(anyhow::Error::msg)?;
-                r.tiles.push(Tile::new(&r.env, i, settings, hud)?);
+                let hud = hud(&font, args.height)?;
+                r.tiles
+                    .push(Tile::new(&r.env, i, settings, hud, ground.as_ref())?);
             }
         }
-        let (w, h) = if tiles > 1 {
-            (grid.width(), grid.height())
-        } else {
-            (args.width, args.height)
-        };
-        for v in &args.video {
-            let half = randpol_view::VideoFormat::from_path(v)? == randpol_view::VideoFormat::Gif
-                && w > 480;
+        let (w, h) = (grid.width(), grid.height());
+        for (v, &format) in args.video.iter().zip(&formats) {
+            let half = format == VideoFormat::Gif && w > 480;
             let (vw, vh) = if half { (w / 2, h / 2) } else { (w, h) };
-            let still = randpol_view::VideoFormat::from_path(v)? == randpol_view::VideoFormat::Png;
+            let still = format == VideoFormat::Png;
             writers.push((VideoWriter::create(v, vw, vh, fps)?, half, still));
         }
     }
@@ -447,18 +465,11 @@ pub fn run(args: PlayArgs) -> Result<PlayResult> {
         names: robots.iter().map(|r| r.name.clone()).collect(),
         ..Default::default()
     };
-    let segment_of = |t: f64| {
-        timeline
-            .entries()
-            .partition_point(|&(start, _)| start <= t)
-            .saturating_sub(1)
-    };
-    let mut frame = Vec::new();
     let mut small = Vec::new();
     for step in 0..steps {
         let t = step as f64 * step_dt;
         let cmd = timeline.command_at(t);
-        let seg = segment_of(t);
+        let seg = timeline.segment_at(t);
         if filming && step % every == 0 {
             let t0 = Instant::now();
             let mut k = 0;
@@ -475,22 +486,13 @@ pub fn run(args: PlayArgs) -> Result<PlayResult> {
                         label: Some(label),
                     };
                     let rgb = r.tiles[i].render(&mut r.env, i, &info)?;
-                    if tiles > 1 {
-                        grid.place(k, rgb);
-                    } else {
-                        frame.clear();
-                        frame.extend_from_slice(rgb);
-                    }
+                    grid.place(k, rgb);
                     k += 1;
                 }
             }
             result.render_s += t0.elapsed().as_secs_f64();
             let t1 = Instant::now();
-            let (image, iw, ih) = if tiles > 1 {
-                (grid.image(), grid.width(), grid.height())
-            } else {
-                (&frame[..], args.width, args.height)
-            };
+            let (image, iw, ih) = (grid.image(), grid.width(), grid.height());
             if writers.iter().any(|(_, half, _)| *half) {
                 randpol_view::downscale_half(image, iw, ih, &mut small);
             }
@@ -581,11 +583,8 @@ pub fn run(args: PlayArgs) -> Result<PlayResult> {
 /// (or a quarter of it) as far as rendering keeps up.
 fn run_viewer(args: &PlayArgs, mut r: Robot, settings: RenderSettings) -> Result<PlayResult> {
     use randpol_view::{KeyboardCommand, ViewerAction, ViewerWindow};
-    let font = crate::report::font_file().map_err(anyhow::Error::msg)?;
-    let font = std::fs::read(&font).with_context(|| format!("cannot read {}", font.display()))?;
-    let hud = Hud::new(font, (args.height as f32 / 26.0).clamp(10.0, 28.0))
-        .map_err(anyhow::Error::msg)?;
-    let mut tile = Tile::new(&r.env, 0, settings, hud)?;
+    let hud = hud(&overlay_font()?, args.height)?;
+    let mut tile = Tile::new(&r.env, 0, settings, hud, ground_of(&r.env).as_ref())?;
     let c = &r.env.config().commands;
     let mut keys = KeyboardCommand::new(c.lin_vel_x_limit, c.ang_vel_z_limit);
     let mut window = ViewerWindow::open("randpol play", args.width, args.height)?;
@@ -664,8 +663,8 @@ fn run_viewer(args: &PlayArgs, mut r: Robot, settings: RenderSettings) -> Result
                             break p;
                         }
                     };
-                    let frame = tile.render(&mut r.env, 0, &info)?;
-                    randpol_view::write_png(&path, args.width, args.height, frame)?;
+                    let shown = tile.renderer.frame();
+                    randpol_view::write_png(&path, args.width, args.height, shown)?;
                     say(format!("viewer: screenshot {}", path.display()));
                 }
                 other => {
@@ -747,8 +746,7 @@ pub fn bench_render(
 ) -> Result<Vec<RenderRow>> {
     let dir = export_folder(policy_dir)
         .with_context(|| format!("{}: no policy.onnx and deploy.toml", policy_dir.display()))?;
-    let font = crate::report::font_file().map_err(anyhow::Error::msg)?;
-    let font = std::fs::read(&font).with_context(|| format!("cannot read {}", font.display()))?;
+    let font = overlay_font()?;
     if seconds < 0.1 {
         bail!("--seconds {seconds}: at least 0.1 (5 frames)");
     }
@@ -762,9 +760,8 @@ pub fn bench_render(
         l.task.threads = 1;
         let mut env = play_env(&l.task, 1, 1000, true, Some(terrain), seconds)?;
         let settings = camera_settings("follow", width, height)?;
-        let hud = Hud::new(font.clone(), (height as f32 / 26.0).clamp(10.0, 28.0))
-            .map_err(anyhow::Error::msg)?;
-        let mut tile = Tile::new(&env, 0, settings, hud)?;
+        let hud = hud(&font, height)?;
+        let mut tile = Tile::new(&env, 0, settings, hud, ground_of(&env).as_ref())?;
         let mut actions = vec![0.0f32; randpol_go2::NUM_JOINTS];
         let steps = (seconds / env.step_dt()).round() as usize;
         let cmd = timeline.command_at(0.0);
@@ -792,7 +789,7 @@ pub fn bench_render(
         let mj_step_s = bare_mj_step_seconds(seconds)?;
         let frames = steps;
         rows.push(RenderRow {
-            terrain: format!("{terrain:?}").to_lowercase(),
+            terrain: format!("{:?}", TaskVariant::from(terrain)).to_lowercase(),
             width,
             height,
             frames,

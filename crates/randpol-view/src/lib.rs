@@ -29,6 +29,7 @@ mod video;
 mod viewer;
 
 pub use hud::Hud;
+pub use randpol_terrain::MujocoHfield;
 pub use render::{
     FrameInfo, Go2Renderer, RenderSettings, SOFTWARE_GL_PACKAGES, TileGrid, ViewError,
     base_velocity,

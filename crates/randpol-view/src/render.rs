@@ -171,6 +171,11 @@ impl Go2Renderer {
             .map_err(|e| ViewError(format!("re-uploading the heightfield: {e}")))
     }
 
+    /// The last frame [`render`](Self::render) returned.
+    pub fn frame(&self) -> &[u8] {
+        &self.frame
+    }
+
     pub fn settings(&self) -> &RenderSettings {
         &self.settings
     }

@@ -18,7 +18,8 @@ pub const CROP_HALF_M: f64 = 6.0;
 
 /// The render-only model and data of one robot on a cropped heightfield.
 pub struct CroppedTerrain {
-    full: MujocoHfield,
+    /// The whole map, shared by the robots filmed on it (millions of samples).
+    full: Arc<MujocoHfield>,
     model: Arc<MjModel>,
     data: Option<MjData<Arc<MjModel>>>,
     /// The window's centre (world x, y).
@@ -29,7 +30,7 @@ pub struct CroppedTerrain {
 
 impl CroppedTerrain {
     /// The ground of `full` around `xy`.
-    pub fn new(full: MujocoHfield, xy: [f64; 2]) -> Result<Self, ViewError> {
+    pub fn new(full: Arc<MujocoHfield>, xy: [f64; 2]) -> Result<Self, ViewError> {
         let crop = full.crop(xy, CROP_HALF_M);
         let go2 = randpol_go2::env::hfield_model(&crop).map_err(ViewError)?;
         let (floor_geom, root_qpos_adr) = (go2.ids.floor_geom, go2.ids.root_qpos_adr);

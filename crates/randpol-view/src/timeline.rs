@@ -117,10 +117,16 @@ impl CommandTimeline {
         Self::new(entries, cmds.len() as f64 * segment_s).expect("a valid built-in timeline")
     }
 
+    /// The index of the entry in force at time `t` (s).
+    pub fn segment_at(&self, t: f64) -> usize {
+        self.entries
+            .partition_point(|&(start, _)| start <= t)
+            .saturating_sub(1)
+    }
+
     /// The command at time `t` (s).
     pub fn command_at(&self, t: f64) -> [f64; 3] {
-        let k = self.entries.partition_point(|&(start, _)| start <= t);
-        self.entries[k.saturating_sub(1)].1
+        self.entries[self.segment_at(t)].1
     }
 
     pub fn duration_s(&self) -> f64 {

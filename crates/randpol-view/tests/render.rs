@@ -247,7 +247,7 @@ fn the_rough_terrain_is_drawn_cropped_around_the_robot() {
     let xy = [q[ids.root_qpos_adr], q[ids.root_qpos_adr + 1]];
     let full = env.terrain().unwrap().mujoco_hfield();
     let (full_n, full_size) = (full.nrow * full.ncol, full.size);
-    let mut crop = randpol_view::CroppedTerrain::new(full, xy).unwrap();
+    let mut crop = randpol_view::CroppedTerrain::new(std::sync::Arc::new(full), xy).unwrap();
     let m = crop.model();
     // About 16 m a side at 0.1 m, not the whole map.
     assert!(
