@@ -98,7 +98,7 @@ impl SavedStepBuffers {
 /// Scalars an env logs during an iteration (`Episode_Reward/<term>`,
 /// `Metrics/...`, `Curriculum/...`), averaged over the events that produced
 /// them, as rsl_rl averages `extras["log"]`.
-#[derive(Debug, Clone, Default, PartialEq)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct EpisodeExtras {
     entries: BTreeMap<String, (f64, u64)>,
 }
@@ -228,6 +228,12 @@ pub trait VecEnv: Send {
     fn drain_timings(&mut self) -> StepTimings {
         StepTimings::default()
     }
+
+    /// Joins a data-parallel run: an env whose decisions read statistics
+    /// over its envs (a curriculum promoted on the batch's mean score)
+    /// combines them across `comm`'s ranks from here on. Envs whose every
+    /// decision is per env need nothing, which is this default.
+    fn set_communicator(&mut self, _comm: std::sync::Arc<dyn crate::comm::Communicator>) {}
 
     /// Complete state (physics, counters, RNG) for bit-identical resume.
     fn save_state(&self) -> serde_json::Value;

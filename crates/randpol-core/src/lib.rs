@@ -18,6 +18,7 @@
 //!   statistics, observation normalization, resumable state.
 //! - [`log_keys`]: the names of the logged scalars, shared by writer and readers.
 //! - [`checkpoint`]: atomic safetensors checkpoints.
+//! - [`comm`]: the collectives of a data-parallel run (a run of one by default).
 //! - [`config`]: serde configs that reject unknown keys.
 
 // Numerical kernels walk several parallel SoA arrays with one index; an
@@ -27,6 +28,7 @@
 pub mod algo;
 pub mod bench;
 pub mod checkpoint;
+pub mod comm;
 pub mod config;
 pub mod env;
 pub mod linalg;

@@ -49,3 +49,10 @@ pub const TRAIN_EPISODES: &str = "Train/episodes";
 pub const EPISODE_REWARD: &str = "Episode_Reward/";
 /// Prefix of a task's termination fractions (`Episode_Termination/<cause>`).
 pub const EPISODE_TERMINATION: &str = "Episode_Termination/";
+
+/// Runs of more than one rank: the wall-clock inside collectives during
+/// the iteration (waiting for the slowest rank included), the payload this
+/// rank sent, and the ranks.
+pub const PERF_COMM_TIME: &str = "Perf/comm_time";
+pub const PERF_COMM_BYTES: &str = "Perf/comm_bytes";
+pub const PERF_RANKS: &str = "Perf/ranks";

@@ -1,6 +1,7 @@
 //! Observation and reward normalization with rsl_rl's semantics, and the
 //! RANDPOL authors' variants as options.
 
+use crate::comm::{Communicator, SingleProcess};
 use crate::config::ObsNormalizerStyle;
 use serde::{Deserialize, Serialize};
 
@@ -24,6 +25,12 @@ pub struct EmpiricalNormalizer {
     /// Cached `1 / (std + eps)` and mean in f32 for the hot path.
     #[serde(skip)]
     cache: Option<(Vec<f32>, Vec<f32>)>,
+    /// Column sums, then squared deviations, and the batch count: one
+    /// buffer, so a batch costs two reductions across ranks.
+    #[serde(skip)]
+    scratch: Vec<f64>,
+    #[serde(skip)]
+    batch_mean: Vec<f64>,
 }
 
 impl EmpiricalNormalizer {
@@ -37,6 +44,8 @@ impl EmpiricalNormalizer {
             style: ObsNormalizerStyle::RslRl,
             clip: None,
             cache: None,
+            scratch: Vec::new(),
+            batch_mean: Vec::new(),
         }
     }
 
@@ -61,30 +70,62 @@ impl EmpiricalNormalizer {
 
     /// Folds a batch (`[rows, dim]`) into the statistics (Chan's parallel combine).
     pub fn update(&mut self, x: &[f32], rows: usize) {
-        if rows == 0 || self.until.is_some_and(|u| self.count >= u) {
+        self.update_across(x, rows, &SingleProcess);
+    }
+
+    /// [`update`](Self::update) where the batch is the union of every
+    /// rank's `rows`: the batch mean from the summed column sums and counts,
+    /// then the spread about that mean from the summed squared deviations,
+    /// the same two passes a single process makes over the whole batch (so
+    /// the result differs from it only by the order of the additions). Every
+    /// rank ends with the same statistics.
+    pub fn update_across(&mut self, x: &[f32], rows: usize, comm: &dyn Communicator) {
+        if self.until.is_some_and(|u| self.count >= u) {
             return;
         }
         let d = self.dim();
-        let n = rows as f64;
-        self.count += rows as u64;
-        let rate = n / self.count as f64;
+        let (sums, batch_mean) = (&mut self.scratch, &mut self.batch_mean);
+        sums.clear();
+        sums.resize(d + 1, 0.0);
         for j in 0..d {
             let mut s = 0.0f64;
             for r in 0..rows {
                 s += x[r * d + j] as f64;
             }
-            let mean_x = s / n;
+            sums[j] = s;
+        }
+        sums[d] = rows as f64;
+        comm.sum_f64(sums);
+        let n = sums[d];
+        if n == 0.0 {
+            sums.clear();
+            return;
+        }
+        batch_mean.clear();
+        for j in 0..d {
+            let mean_x = sums[j] / n;
             let mut ss = 0.0f64;
             for r in 0..rows {
                 let e = x[r * d + j] as f64 - mean_x;
                 ss += e * e;
             }
-            let var_x = ss / n;
+            batch_mean.push(mean_x);
+            sums[j] = ss;
+        }
+        comm.sum_f64(&mut sums[..d]);
+        self.count += n as u64;
+        let rate = n / self.count as f64;
+        for j in 0..d {
+            let mean_x = batch_mean[j];
+            let var_x = sums[j] / n;
             let delta = mean_x - self.mean[j];
             let new_mean = self.mean[j] + rate * delta;
             self.var[j] += rate * (var_x - self.var[j] + delta * (mean_x - new_mean));
             self.mean[j] = new_mean;
         }
+        // Emptied (capacity kept) so equal statistics compare equal.
+        sums.clear();
+        batch_mean.clear();
         self.cache = None;
     }
 
@@ -171,7 +212,18 @@ impl RewardNormalizer {
     /// and, with `reset_on_done`, restarts the return of every env whose
     /// `done[e]` is set (after this step's reward has entered it).
     pub fn normalize_step(&mut self, rewards: &mut [f32], done: &[bool]) {
-        self.normalize_in_place(rewards);
+        self.normalize_step_across(rewards, done, &SingleProcess);
+    }
+
+    /// [`normalize_step`](Self::normalize_step) with the returns' statistics
+    /// pooled over every rank's envs.
+    pub fn normalize_step_across(
+        &mut self,
+        rewards: &mut [f32],
+        done: &[bool],
+        comm: &dyn Communicator,
+    ) {
+        self.normalize_in_place_across(rewards, comm);
         if let Some(c) = self.clip {
             for r in rewards.iter_mut() {
                 *r = r.clamp(-c, c);
@@ -188,6 +240,10 @@ impl RewardNormalizer {
 
     /// Updates the statistics with this step's rewards and scales them in place.
     pub fn normalize_in_place(&mut self, rewards: &mut [f32]) {
+        self.normalize_in_place_across(rewards, &SingleProcess);
+    }
+
+    fn normalize_in_place_across(&mut self, rewards: &mut [f32], comm: &dyn Communicator) {
         self.scratch.clear();
         for (d, &r) in self.discounted.iter_mut().zip(rewards.iter()) {
             *d = if self.started {
@@ -198,7 +254,8 @@ impl RewardNormalizer {
             self.scratch.push(*d as f32);
         }
         self.started = true;
-        self.stats.update(&self.scratch, self.scratch.len());
+        self.stats
+            .update_across(&self.scratch, self.scratch.len(), comm);
         let std = self.stats.var[0].sqrt();
         if std > 0.0 {
             let inv = (1.0 / std) as f32;

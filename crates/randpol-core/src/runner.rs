@@ -7,12 +7,14 @@
 //! step, so the bootstrap value pass and GAE count as learning.
 
 use crate::algo::{ActorCritic, OnPolicyAlgorithm, Ppo, UpdateStats};
+use crate::comm::{CommStats, Communicator, Fingerprint, rank_seed, single_process};
 use crate::config::{AlgorithmConfig, CriticObs, ModelConfig};
 use crate::env::{EpisodeExtras, StepTimings, VecEnv};
 use crate::normalizer::EmpiricalNormalizer;
 use crate::rng::env_seed;
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
+use std::sync::Arc;
 use std::time::Instant;
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -150,6 +152,10 @@ pub struct IterationLog {
     pub returns_time: f64,
     /// Where `collection_time` went.
     pub collection: CollectionBreakdown,
+    /// What the collectives of a multi-rank run moved during the iteration
+    /// (all zero for a run of one), and the ranks.
+    pub comm: CommStats,
+    pub ranks: usize,
     pub update: UpdateStats,
     pub mean_reward: Option<f64>,
     pub mean_episode_length: Option<f64>,
@@ -186,6 +192,13 @@ impl IterationLog {
                 .into_iter()
                 .map(|(k, x)| (k.to_string(), x)),
         );
+        if self.ranks > 1 {
+            v.extend([
+                (PERF_COMM_TIME.to_string(), self.comm.seconds),
+                (PERF_COMM_BYTES.to_string(), self.comm.bytes as f64),
+                (PERF_RANKS.to_string(), self.ranks as f64),
+            ]);
+        }
         if self.update.natural_learning_rate > 0.0 {
             v.push((
                 LOSS_NATURAL_LEARNING_RATE.into(),
@@ -222,6 +235,7 @@ pub struct OnPolicyRunner<A = Ppo> {
     pub iteration: usize,
     pub total_steps: u64,
     critic_reads_policy_obs: bool,
+    comm: Arc<dyn Communicator>,
     obs_n: Vec<f32>,
     critic_n: Vec<f32>,
     extras: EpisodeExtras,
@@ -236,12 +250,23 @@ impl OnPolicyRunner<Ppo> {
         runner_cfg: RunnerConfig,
         env: Box<dyn VecEnv>,
     ) -> Result<Self, String> {
+        Self::new_across(algo_cfg, model_cfg, runner_cfg, env, single_process())
+    }
+
+    /// [`new`](Self::new) as one rank of the data-parallel run `comm`.
+    pub fn new_across(
+        algo_cfg: AlgorithmConfig,
+        model_cfg: ModelConfig,
+        runner_cfg: RunnerConfig,
+        env: Box<dyn VecEnv>,
+        comm: Arc<dyn Communicator>,
+    ) -> Result<Self, String> {
         algo_cfg.validate("algorithm").map_err(|e| e.to_string())?;
         model_cfg
             .validate("model", algo_cfg.kind, algo_cfg.critic_fit)
             .map_err(|e| e.to_string())?;
         let ppo = Ppo::new(&algo_cfg, &model_cfg, &env.spec(), runner_cfg.seed)?;
-        Self::with_algorithm(algo_cfg, model_cfg, runner_cfg, env, ppo)
+        Self::with_algorithm_across(algo_cfg, model_cfg, runner_cfg, env, ppo, comm)
     }
 }
 
@@ -252,10 +277,28 @@ impl<A: OnPolicyAlgorithm> OnPolicyRunner<A> {
         algo_cfg: AlgorithmConfig,
         model_cfg: ModelConfig,
         runner_cfg: RunnerConfig,
-        mut env: Box<dyn VecEnv>,
+        env: Box<dyn VecEnv>,
         algo: A,
     ) -> Result<Self, String> {
+        Self::with_algorithm_across(algo_cfg, model_cfg, runner_cfg, env, algo, single_process())
+    }
+
+    /// [`with_algorithm`](Self::with_algorithm) as one rank of the
+    /// data-parallel run `comm`: the algorithm and the env join it, and
+    /// this rank's envs are reset from its own seed
+    /// ([`rank_seed`](crate::comm::rank_seed)); the model, drawn from the
+    /// run seed, is the same on every rank.
+    pub fn with_algorithm_across(
+        algo_cfg: AlgorithmConfig,
+        model_cfg: ModelConfig,
+        runner_cfg: RunnerConfig,
+        mut env: Box<dyn VecEnv>,
+        mut algo: A,
+        comm: Arc<dyn Communicator>,
+    ) -> Result<Self, String> {
         algo_cfg.validate("algorithm").map_err(|e| e.to_string())?;
+        algo.set_communicator(comm.clone())?;
+        env.set_communicator(comm.clone());
         let spec = env.spec();
         let n = spec.num_envs;
         let critic_reads_policy_obs = model_cfg.critic_obs == CriticObs::Policy;
@@ -264,7 +307,10 @@ impl<A: OnPolicyAlgorithm> OnPolicyRunner<A> {
         } else {
             spec.critic_obs_dim
         };
-        env.reset(env_seed(runner_cfg.seed), runner_cfg.random_episode_length);
+        env.reset(
+            env_seed(rank_seed(runner_cfg.seed, comm.rank())),
+            runner_cfg.random_episode_length,
+        );
         let mut runner = Self {
             obs_normalizer: algo_cfg.obs_normalization.then(|| {
                 EmpiricalNormalizer::with_style(
@@ -286,6 +332,7 @@ impl<A: OnPolicyAlgorithm> OnPolicyRunner<A> {
             iteration: 0,
             total_steps: 0,
             critic_reads_policy_obs,
+            comm,
             obs_n: vec![0.0; n * spec.obs_dim],
             critic_n: vec![0.0; n * critic_in_dim],
             extras: EpisodeExtras::default(),
@@ -307,7 +354,7 @@ impl<A: OnPolicyAlgorithm> OnPolicyRunner<A> {
         match &mut self.obs_normalizer {
             Some(norm) => {
                 if update_stats {
-                    norm.update(&buf.obs, n);
+                    norm.update_across(&buf.obs, n, self.comm.as_ref());
                 }
                 norm.normalize(&buf.obs, &mut self.obs_n);
             }
@@ -319,7 +366,7 @@ impl<A: OnPolicyAlgorithm> OnPolicyRunner<A> {
             match &mut self.critic_normalizer {
                 Some(norm) => {
                     if update_stats {
-                        norm.update(&buf.critic_obs, n);
+                        norm.update_across(&buf.critic_obs, n, self.comm.as_ref());
                     }
                     norm.normalize(&buf.critic_obs, &mut self.critic_n);
                 }
@@ -340,8 +387,47 @@ impl<A: OnPolicyAlgorithm> OnPolicyRunner<A> {
         &self.critic_n
     }
 
+    /// Env steps per iteration over every rank.
     pub fn steps_per_iteration(&self) -> usize {
-        self.env.spec().num_envs * self.algo_cfg.num_steps_per_env
+        self.env.spec().num_envs * self.algo_cfg.num_steps_per_env * self.comm.size()
+    }
+
+    /// The run's communicator (a [`SingleProcess`](crate::comm::SingleProcess) unless built across ranks).
+    pub fn communicator(&self) -> &Arc<dyn Communicator> {
+        &self.comm
+    }
+
+    /// A fingerprint of the state every rank must share: the observation
+    /// normalizers and the algorithm's parameters and optimizer state.
+    pub fn sync_fingerprint(&self) -> u64 {
+        let mut fp = Fingerprint::default();
+        for n in [&self.obs_normalizer, &self.critic_normalizer]
+            .into_iter()
+            .flatten()
+        {
+            fp.f64s(&n.mean).f64s(&n.var).u64(n.count);
+        }
+        fp.u64(self.algo.sync_fingerprint())
+            .u64(self.iteration as u64)
+            .u64(self.total_steps);
+        fp.value()
+    }
+
+    /// Checks that every rank holds what rank 0 holds (see
+    /// [`sync_fingerprint`](Self::sync_fingerprint)); `when` says at which
+    /// point, for the message. Collective.
+    pub fn check_in_sync(&self, when: &str) -> Result<(), String> {
+        if self.comm.size() == 1 {
+            return Ok(());
+        }
+        let mine = self.sync_fingerprint().to_le_bytes();
+        let all = self.comm.all_gather_bytes(&mine);
+        if let Some(r) = all.iter().position(|b| b[..] != all[0][..]) {
+            return Err(format!(
+                "rank {r}'s parameters, optimizer or normalizer state differ from rank 0's {when}; the ranks no longer train one model"
+            ));
+        }
+        Ok(())
     }
 
     /// Steps every env `num_steps_per_env` times, the algorithm acting.
@@ -381,7 +467,7 @@ impl<A: OnPolicyAlgorithm> OnPolicyRunner<A> {
             self.refresh_observations(true);
             self.env.drain_extras(&mut self.extras);
         }
-        self.total_steps += (num_steps * n) as u64;
+        self.total_steps += (num_steps * n * self.comm.size()) as u64;
         parts.env_parts = self.env.drain_timings();
         Ok(parts)
     }
@@ -400,6 +486,7 @@ impl<A: OnPolicyAlgorithm> OnPolicyRunner<A> {
     /// One full iteration: collection, then learning, both timed.
     pub fn run_iteration(&mut self) -> Result<IterationLog, String> {
         let start = Instant::now();
+        let comm_before = self.comm.stats();
         self.extras.clear();
         let finished_before = self.episodes.finished;
         let collection = self.collect()?;
@@ -410,7 +497,7 @@ impl<A: OnPolicyAlgorithm> OnPolicyRunner<A> {
         let update = self.algo.update()?;
         let learning_time = learn_start.elapsed().as_secs_f64();
         self.iteration += 1;
-        Ok(IterationLog {
+        let mut log = IterationLog {
             iteration: self.iteration,
             total_steps: self.total_steps,
             collection_time,
@@ -422,7 +509,44 @@ impl<A: OnPolicyAlgorithm> OnPolicyRunner<A> {
             mean_episode_length: self.episodes.mean_length(),
             episodes_finished: self.episodes.finished - finished_before,
             extras: self.extras.clone(),
-        })
+            comm: CommStats::default(),
+            ranks: self.comm.size(),
+        };
+        if self.comm.size() > 1 {
+            self.pool_episode_statistics(&mut log)?;
+            self.check_in_sync(&format!("after the update of iteration {}", self.iteration))?;
+            log.comm = self.comm.stats().since(&comm_before);
+        }
+        Ok(log)
+    }
+
+    /// Replaces the log's episode figures by those of every rank's: the
+    /// means over the union of the ranks' last-100-episode windows, the
+    /// episodes finished on all ranks, the extras' sums and counts merged
+    /// in rank order (so every rank, and its curriculum and stop decisions,
+    /// sees the same numbers).
+    fn pool_episode_statistics(&self, log: &mut IterationLog) -> Result<(), String> {
+        let e = &self.episodes;
+        let mut v = [
+            e.returns.iter().sum::<f64>(),
+            e.returns.len() as f64,
+            e.lengths.iter().sum::<f64>(),
+            e.lengths.len() as f64,
+            log.episodes_finished as f64,
+        ];
+        self.comm.sum_f64(&mut v);
+        log.mean_reward = (v[1] > 0.0).then(|| v[0] / v[1]);
+        log.mean_episode_length = (v[3] > 0.0).then(|| v[2] / v[3]);
+        log.episodes_finished = v[4] as u64;
+        let mine = serde_json::to_vec(&log.extras).map_err(|e| e.to_string())?;
+        let mut pooled = EpisodeExtras::default();
+        for (r, bytes) in self.comm.all_gather_bytes(&mine).iter().enumerate() {
+            let x: EpisodeExtras = serde_json::from_slice(bytes)
+                .map_err(|e| format!("rank {r} sent unreadable episode logs: {e}"))?;
+            pooled.merge(&x);
+        }
+        log.extras = pooled;
+        Ok(())
     }
 
     pub fn model(&self) -> &dyn ActorCritic {

@@ -6,6 +6,8 @@
 //! frozen features it computed while acting, with numbers identical to a
 //! recomputation from the stored observations.
 
+use crate::comm::{Communicator, SingleProcess};
+
 #[derive(Debug, Clone)]
 pub struct RolloutStorage {
     pub num_envs: usize,
@@ -99,17 +101,29 @@ impl RolloutStorage {
 
     /// `(A - mean) / (std + 1e-8)` over the whole batch, with the unbiased std.
     pub fn normalize_advantages(&mut self) {
-        let n = self.advantages.len();
-        if n < 2 {
+        self.normalize_advantages_across(&SingleProcess);
+    }
+
+    /// [`normalize_advantages`](Self::normalize_advantages) with the mean
+    /// and std of the union of every rank's rollout.
+    pub fn normalize_advantages_across(&mut self, comm: &dyn Communicator) {
+        let mut m = [
+            self.advantages.iter().map(|&a| a as f64).sum::<f64>(),
+            self.advantages.len() as f64,
+        ];
+        comm.sum_f64(&mut m);
+        let n = m[1];
+        if n < 2.0 {
             return;
         }
-        let mean = self.advantages.iter().map(|&a| a as f64).sum::<f64>() / n as f64;
-        let var = self
+        let mean = m[0] / n;
+        let mut ss = [self
             .advantages
             .iter()
             .map(|&a| (a as f64 - mean).powi(2))
-            .sum::<f64>()
-            / (n - 1) as f64;
+            .sum::<f64>()];
+        comm.sum_f64(&mut ss);
+        let var = ss[0] / (n - 1.0);
         let inv = 1.0 / (var.sqrt() + 1e-8);
         for a in &mut self.advantages {
             *a = ((*a as f64 - mean) * inv) as f32;

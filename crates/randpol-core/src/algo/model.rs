@@ -88,6 +88,7 @@ pub trait ActorCritic: Send {
         _st: &RolloutStorage,
         _opts: &super::ridge::RidgeOptions,
         _ema: f64,
+        _comm: &dyn crate::comm::Communicator,
     ) -> Result<(), String> {
         Err(
             "critic_fit = \"ridge\" needs a fixed feature map (algorithm.kind = \"randpol\")"
@@ -97,7 +98,12 @@ pub trait ActorCritic: Send {
 
     /// Estimates the actor readout's Fisher matrix from the kept features
     /// (`actor_step = "natural"`); only RANDPOL has one.
-    fn prepare_natural_actor(&mut self, _st: &RolloutStorage, _damping: f64) -> Result<(), String> {
+    fn prepare_natural_actor(
+        &mut self,
+        _st: &RolloutStorage,
+        _damping: f64,
+        _comm: &dyn crate::comm::Communicator,
+    ) -> Result<(), String> {
         Err(
             "actor_step = \"natural\" needs a fixed feature map (algorithm.kind = \"randpol\")"
                 .into(),

@@ -18,7 +18,8 @@
 //! adaptive rule alone let one step jump to a KL of 1.4 and wreck a policy
 //! (measured on the flat Go2 task, iteration 117 of a 1024-env run).
 
-use super::ridge::{damped_cholesky, feature_second_moment};
+use super::ridge::{damped_cholesky, feature_second_moment_across};
+use crate::comm::{Communicator, SingleProcess};
 use faer::linalg::solvers::{Llt, Solve};
 
 #[derive(Default)]
@@ -30,10 +31,24 @@ pub struct NaturalPreconditioner {
 impl NaturalPreconditioner {
     /// Estimates and factorizes `E[phi phi^T]` over `s` kept feature rows.
     pub fn prepare(&mut self, phi: &[f32], s: usize, f: usize, damping: f64) -> Result<(), String> {
-        if s == 0 {
+        self.prepare_across(phi, s, f, damping, &SingleProcess)
+    }
+
+    /// [`prepare`](Self::prepare) on the union of every rank's rows.
+    pub fn prepare_across(
+        &mut self,
+        phi: &[f32],
+        s: usize,
+        f: usize,
+        damping: f64,
+        comm: &dyn Communicator,
+    ) -> Result<(), String> {
+        let mut count = [s as f64];
+        comm.sum_f64(&mut count);
+        if count[0] == 0.0 {
             return Err("natural actor step: empty rollout".into());
         }
-        let a = feature_second_moment(&phi[..s * f], s, f);
+        let a = feature_second_moment_across(&phi[..s * f], s, f, comm);
         self.llt = Some(damped_cholesky(
             a,
             damping,

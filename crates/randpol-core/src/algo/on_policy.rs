@@ -4,6 +4,8 @@
 use super::model::ActorCritic;
 use super::update::UpdateStats;
 use crate::checkpoint::{CheckpointError, CheckpointReader, CheckpointWriter};
+use crate::comm::Communicator;
+use std::sync::Arc;
 
 /// What [`OnPolicyRunner`](crate::runner::OnPolicyRunner) drives: it owns
 /// the env, the observation normalizers, episode statistics, counters and
@@ -86,4 +88,29 @@ pub trait OnPolicyAlgorithm: Send {
 
     /// Installs what [`read_checkpoint`](Self::read_checkpoint) returned.
     fn apply_checkpoint(&mut self, restored: Self::Restored);
+
+    /// Joins a data-parallel run (before the first rollout): from here on
+    /// every statistic the algorithm takes over "the batch" is combined
+    /// across `comm`'s ranks, and its own randomness (action noise,
+    /// shuffles) comes from [`rank_seed`](crate::comm::rank_seed). An
+    /// algorithm that cannot refuses a run of more than one rank, which is
+    /// what this default does.
+    fn set_communicator(&mut self, comm: Arc<dyn Communicator>) -> Result<(), String> {
+        if comm.size() > 1 {
+            return Err(format!(
+                "this algorithm does not support data-parallel runs ({} ranks)",
+                comm.size()
+            ));
+        }
+        Ok(())
+    }
+
+    /// A fingerprint of everything every rank must hold identically after an
+    /// update (the trainable parameters by default; an algorithm adds its
+    /// optimizer and schedule state), compared across ranks after each one.
+    fn sync_fingerprint(&self) -> u64 {
+        crate::comm::Fingerprint::default()
+            .f32s(self.model().params())
+            .value()
+    }
 }

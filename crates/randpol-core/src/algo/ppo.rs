@@ -7,6 +7,7 @@ use super::model::{ActorCritic, ModelShape, build_model};
 use super::on_policy::OnPolicyAlgorithm;
 use super::update::{PpoUpdate, UpdateStats};
 use crate::checkpoint::{CheckpointError, CheckpointReader, CheckpointWriter};
+use crate::comm::{Communicator, Fingerprint, rank_seed, single_process};
 use crate::config::{AlgorithmConfig, CriticObs, ModelConfig};
 use crate::env::EnvSpec;
 use crate::nn::DiagGaussian;
@@ -17,6 +18,7 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 use serde::Deserialize;
+use std::sync::Arc;
 
 pub struct Ppo {
     pub cfg: AlgorithmConfig,
@@ -34,6 +36,9 @@ pub struct Ppo {
     std: Vec<f32>,
     rewards: Vec<f32>,
     done: Vec<bool>,
+    /// The run seed, for [`rank_seed`](crate::comm::rank_seed).
+    seed: u64,
+    comm: Arc<dyn Communicator>,
 }
 
 /// PPO's run-state entries in a checkpoint (format 1's keys).
@@ -122,6 +127,8 @@ impl Ppo {
             model,
             update,
             storage,
+            seed,
+            comm: single_process(),
         })
     }
 }
@@ -208,7 +215,7 @@ impl OnPolicyAlgorithm for Ppo {
             }
         }
         if let Some(rn) = &mut self.reward_normalizer {
-            rn.normalize_step(&mut self.rewards, &self.done);
+            rn.normalize_step_across(&mut self.rewards, &self.done, self.comm.as_ref());
         }
         for e in 0..n {
             self.storage.rewards[base + e] =
@@ -224,7 +231,8 @@ impl OnPolicyAlgorithm for Ppo {
     }
 
     fn update(&mut self) -> Result<UpdateStats, String> {
-        self.update.update(self.model.as_mut(), &mut self.storage)
+        self.update
+            .update_across(self.model.as_mut(), &mut self.storage, self.comm.as_ref())
     }
 
     fn model(&self) -> &dyn ActorCritic {
@@ -296,5 +304,33 @@ impl OnPolicyAlgorithm for Ppo {
         self.action_rng = s.action_rng;
         self.exploration_noise = s.exploration_noise;
         self.reward_normalizer = s.reward_normalizer;
+    }
+
+    fn set_communicator(&mut self, comm: Arc<dyn Communicator>) -> Result<(), String> {
+        let rank = comm.rank();
+        if rank > 0 {
+            let seed = rank_seed(self.seed, rank);
+            self.action_rng = stream(seed, Stream::ActionNoise);
+            self.update.shuffle_rng = stream(seed, Stream::Shuffle);
+        }
+        self.comm = comm;
+        Ok(())
+    }
+
+    fn sync_fingerprint(&self) -> u64 {
+        let mut fp = Fingerprint::default();
+        let adam = &self.update.adam;
+        fp.f32s(self.model.params())
+            .f32s(self.model.frozen())
+            .f32s(&adam.m)
+            .f32s(&adam.v)
+            .u64(adam.t)
+            .f64s(&[self.update.learning_rate, self.update.natural_learning_rate]);
+        if let Some(rn) = &self.reward_normalizer {
+            fp.f64s(&rn.stats.mean)
+                .f64s(&rn.stats.var)
+                .u64(rn.stats.count);
+        }
+        fp.value()
     }
 }

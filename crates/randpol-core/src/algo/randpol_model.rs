@@ -539,10 +539,15 @@ impl ActorCritic for RandomFeatureActorCritic {
         sums
     }
 
-    fn prepare_natural_actor(&mut self, st: &RolloutStorage, damping: f64) -> Result<(), String> {
+    fn prepare_natural_actor(
+        &mut self,
+        st: &RolloutStorage,
+        damping: f64,
+        comm: &dyn crate::comm::Communicator,
+    ) -> Result<(), String> {
         let fa = self.actor_features.dim();
         self.natural
-            .prepare(&self.kept_actor, st.num_samples(), fa, damping)
+            .prepare_across(&self.kept_actor, st.num_samples(), fa, damping, comm)
     }
 
     fn natural_actor_gradient(&mut self, std: &[f32]) -> (std::ops::Range<usize>, f64) {
@@ -558,6 +563,7 @@ impl ActorCritic for RandomFeatureActorCritic {
         st: &RolloutStorage,
         opts: &super::ridge::RidgeOptions,
         ema: f64,
+        comm: &dyn crate::comm::Communicator,
     ) -> Result<(), String> {
         let Critic::Features {
             features,
@@ -573,7 +579,14 @@ impl ActorCritic for RandomFeatureActorCritic {
         };
         let fc = features.dim();
         let s = st.num_samples();
-        let sol = super::ridge::ridge_readout_with(&kept[..s * fc], &st.returns[..s], s, fc, opts)?;
+        let sol = super::ridge::ridge_readout_across(
+            &kept[..s * fc],
+            &st.returns[..s],
+            s,
+            fc,
+            opts,
+            comm,
+        )?;
         let (cw, cb) = (*w, *b);
         // The readout is linear, so blending the weights blends the values.
         let keep = (1.0 - ema) as f32;

@@ -11,6 +11,7 @@
 //! solve is a Cholesky factorization from faer, in f64 (the authors solve in
 //! f32).
 
+use crate::comm::{Communicator, SingleProcess};
 use crate::config::RidgeScale;
 
 use crate::linalg::{Op, matmul};
@@ -19,19 +20,35 @@ use faer::linalg::solvers::{Llt, Solve};
 /// `Phi^T Phi / S` for `Phi = [phi, 1]`: an `(f + 1) x (f + 1)` matrix whose
 /// last row and column are the feature means.
 pub fn feature_second_moment(phi: &[f32], s: usize, f: usize) -> faer::Mat<f64> {
+    feature_second_moment_across(phi, s, f, &SingleProcess)
+}
+
+/// [`feature_second_moment`] of the union of every rank's `s` rows: the
+/// Gram matrices, column sums and row counts are summed across ranks.
+pub fn feature_second_moment_across(
+    phi: &[f32],
+    s: usize,
+    f: usize,
+    comm: &dyn Communicator,
+) -> faer::Mat<f64> {
     let mut gram = vec![0.0f32; f * f];
     matmul(&mut gram, phi, Op::T, phi, Op::N, f, s, f, false);
     let mut col_sums = vec![0.0f32; f];
     crate::nn::column_sums_into(phi, s, f, &mut col_sums);
+    // One buffer, one reduction: the Gram matrix, the column sums, the count.
+    let mut sums: Vec<f64> = gram.iter().chain(&col_sums).map(|&x| x as f64).collect();
+    sums.push(s as f64);
+    comm.sum_f64(&mut sums);
+    let total = sums[f * f + f];
     let n = f + 1;
-    let inv_s = 1.0 / s.max(1) as f64;
+    let inv_s = 1.0 / total.max(1.0);
     let mut a = faer::Mat::<f64>::zeros(n, n);
     for i in 0..f {
         for j in 0..f {
-            a[(i, j)] = gram[i * f + j] as f64 * inv_s;
+            a[(i, j)] = sums[i * f + j] * inv_s;
         }
-        a[(i, f)] = col_sums[i] as f64 * inv_s;
-        a[(f, i)] = col_sums[i] as f64 * inv_s;
+        a[(i, f)] = sums[f * f + i] * inv_s;
+        a[(f, i)] = sums[f * f + i] * inv_s;
     }
     a[(f, f)] = 1.0;
     a
@@ -107,16 +124,36 @@ pub fn ridge_readout_with(
     f: usize,
     opts: &RidgeOptions,
 ) -> Result<Vec<f32>, String> {
-    if s == 0 {
+    ridge_readout_across(phi, targets, s, f, opts, &SingleProcess)
+}
+
+/// [`ridge_readout_with`] fit to the union of every rank's rows: the target
+/// moments and the normal equations are summed across ranks, so every rank
+/// solves the same system and gets the same readout.
+pub fn ridge_readout_across(
+    phi: &[f32],
+    targets: &[f32],
+    s: usize,
+    f: usize,
+    opts: &RidgeOptions,
+    comm: &dyn Communicator,
+) -> Result<Vec<f32>, String> {
+    let mut count = [s as f64];
+    comm.sum_f64(&mut count);
+    let total = count[0];
+    if total == 0.0 {
         return Err("ridge critic fit: empty rollout".into());
     }
     let (mean, std) = if opts.standardize {
-        let mean = targets[..s].iter().map(|&t| t as f64).sum::<f64>() / s as f64;
-        let ss: f64 = targets[..s]
+        let mut m = [targets[..s].iter().map(|&t| t as f64).sum::<f64>()];
+        comm.sum_f64(&mut m);
+        let mean = m[0] / total;
+        let mut ss = [targets[..s]
             .iter()
             .map(|&t| (t as f64 - mean).powi(2))
-            .sum();
-        let std = (ss / (s.max(2) - 1) as f64).sqrt().max(1e-6);
+            .sum::<f64>()];
+        comm.sum_f64(&mut ss);
+        let std = (ss[0] / (total.max(2.0) - 1.0)).sqrt().max(1e-6);
         (mean, std)
     } else {
         (0.0, 1.0)
@@ -131,18 +168,21 @@ pub fn ridge_readout_with(
     } else {
         &targets[..s]
     };
-    let a = feature_second_moment(phi, s, f);
+    let a = feature_second_moment_across(phi, s, f, comm);
     let mut rhs = vec![0.0f32; f];
     matmul(&mut rhs, phi, Op::T, targets, Op::N, f, s, 1, false);
     let target_sum: f64 = targets.iter().map(|&t| t as f64).sum();
+    let mut b_sums: Vec<f64> = rhs.iter().map(|&x| x as f64).collect();
+    b_sums.push(target_sum);
+    comm.sum_f64(&mut b_sums);
     let n = f + 1;
-    let inv_s = 1.0 / s as f64;
+    let inv_s = 1.0 / total;
     let (what, knob) = ("ridge critic fit", "algorithm.ridge_lambda");
     let mut b = faer::Mat::<f64>::zeros(n, 1);
     for i in 0..f {
-        b[(i, 0)] = rhs[i] as f64 * inv_s;
+        b[(i, 0)] = b_sums[i] * inv_s;
     }
-    b[(f, 0)] = target_sum * inv_s;
+    b[(f, 0)] = b_sums[f] * inv_s;
     let w = match opts.scale {
         RidgeScale::Relative => damped_cholesky(a, opts.lambda, what, knob)?.solve(&b),
         RidgeScale::Absolute => {

@@ -2,8 +2,9 @@
 //! shuffle replayed every epoch, per-minibatch adaptive KL learning rate,
 //! gradient-norm clipping and Adam, as rsl_rl's `PPO.update()`.
 
-use super::loss::LossCoefs;
+use super::loss::{LossCoefs, LossSums};
 use super::model::ActorCritic;
+use crate::comm::{Communicator, SingleProcess};
 use crate::config::{
     ActorStep, AlgorithmConfig, CriticFit, KlEstimator, ModelConfig, NATURAL_LR_RANGE, Schedule,
     Shuffle,
@@ -122,9 +123,24 @@ impl PpoUpdate {
         model: &mut dyn ActorCritic,
         st: &mut RolloutStorage,
     ) -> Result<UpdateStats, String> {
+        self.update_across(model, st, &SingleProcess)
+    }
+
+    /// [`update`](Self::update) as one rank of a data-parallel run: each
+    /// rank's minibatch is its share of a global minibatch `size` times as
+    /// large. The advantage moments, the ridge fit's and the Fisher matrix's
+    /// normal equations are pooled, and every minibatch's gradient and loss
+    /// sums are summed across ranks before the KL rule, the clip and the
+    /// optimizer see them, so every rank takes the same step.
+    pub fn update_across(
+        &mut self,
+        model: &mut dyn ActorCritic,
+        st: &mut RolloutStorage,
+        comm: &dyn Communicator,
+    ) -> Result<UpdateStats, String> {
         let cfg = self.cfg.clone();
         if cfg.normalize_advantage {
-            st.normalize_advantages();
+            st.normalize_advantages_across(comm);
         }
         let ridge = cfg.critic_fit == CriticFit::Ridge;
         if ridge {
@@ -133,11 +149,11 @@ impl PpoUpdate {
                 scale: cfg.ridge_scale,
                 standardize: cfg.ridge_standardize_returns,
             };
-            model.fit_critic_ridge(st, &opts, cfg.critic_ema)?;
+            model.fit_critic_ridge(st, &opts, cfg.critic_ema, comm)?;
         }
         let natural = cfg.actor_step == ActorStep::Natural;
         if natural {
-            model.prepare_natural_actor(st, cfg.natural_damping)?;
+            model.prepare_natural_actor(st, cfg.natural_damping, comm)?;
         }
         let total = st.num_samples();
         let mb = total / cfg.num_mini_batches;
@@ -175,6 +191,7 @@ impl PpoUpdate {
             trained.clone()
         };
         let mut stats = UpdateStats::default();
+        let global_mb = (mb * comm.size()) as f64;
         let mut std = vec![0.0f32; a_dim];
         let mut steps = 0usize;
         let mut perm = std::mem::take(&mut self.perm);
@@ -186,11 +203,15 @@ impl PpoUpdate {
             }
             for k in 0..cfg.num_mini_batches {
                 let idx = &perm[k * mb..(k + 1) * mb];
-                let sums = model.minibatch_gradients(st, idx, &coefs);
+                let mut sums = model.minibatch_gradients(st, idx, &coefs);
+                if comm.size() > 1 {
+                    let (_, grads) = model.params_and_grads();
+                    sums = all_reduce_minibatch(comm, &mut grads[trained.clone()], sums);
+                }
                 let kl = match cfg.kl_estimator {
                     KlEstimator::Analytic => sums.kl,
                     KlEstimator::Sample => sums.kl_sample,
-                } / mb as f64;
+                } / global_mb;
                 if cfg.schedule == Schedule::Adaptive {
                     self.learning_rate =
                         adapt_learning_rate(self.learning_rate, kl, cfg.desired_kl);
@@ -242,11 +263,11 @@ impl PpoUpdate {
                     }
                 }
 
-                stats.value_loss += sums.value / mb as f64;
-                stats.surrogate_loss += sums.surrogate / mb as f64;
+                stats.value_loss += sums.value / global_mb;
+                stats.surrogate_loss += sums.surrogate / global_mb;
                 stats.entropy += entropy;
                 stats.kl += kl;
-                stats.clip_fraction += sums.clipped as f64 / mb as f64;
+                stats.clip_fraction += sums.clipped as f64 / global_mb;
                 steps += 1;
                 if cfg.kl_early_stop && kl > cfg.kl_threshold {
                     break 'epochs;
@@ -271,6 +292,33 @@ impl PpoUpdate {
         model.effective_std(&mut std);
         stats.mean_std = std.iter().map(|&s| s as f64).sum::<f64>() / a_dim as f64;
         Ok(stats)
+    }
+}
+
+/// Averages one minibatch's gradient (each rank's is a mean over its share)
+/// and sums its loss sums across ranks.
+fn all_reduce_minibatch(comm: &dyn Communicator, grads: &mut [f32], s: LossSums) -> LossSums {
+    comm.sum_f32(grads);
+    let inv = 1.0 / comm.size() as f32;
+    for g in grads.iter_mut() {
+        *g *= inv;
+    }
+    let mut v = [
+        s.surrogate,
+        s.value,
+        s.kl,
+        s.kl_sample,
+        s.clipped as f64,
+        s.n as f64,
+    ];
+    comm.sum_f64(&mut v);
+    LossSums {
+        surrogate: v[0],
+        value: v[1],
+        kl: v[2],
+        kl_sample: v[3],
+        clipped: v[4] as u64,
+        n: v[5] as u64,
     }
 }
 

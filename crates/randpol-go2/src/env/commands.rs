@@ -103,7 +103,16 @@ impl Go2VecEnv {
     /// Runs a due check on the `done` episodes that ended this step, whose
     /// tracking terms sum to `lin` and `ang`; with `missed_check = "skip"`
     /// a check that found no episode is dropped.
+    /// In a data-parallel run the check reads every rank's episodes: the
+    /// due flag follows the batch step counter, the same on every rank, so
+    /// every rank joins the same reductions.
     pub(super) fn check_command_curriculum(&mut self, done: u64, lin: f64, ang: f64) {
+        let (mut done, mut lin, mut ang) = (done, lin, ang);
+        if self.curriculum_pending && self.comm.size() > 1 {
+            let mut v = [done as f64, lin, ang];
+            self.comm.sum_f64(&mut v);
+            (done, lin, ang) = (v[0] as u64, v[1], v[2]);
+        }
         let cc = &self.consts.cfg.commands;
         if self.curriculum_pending && done > 0 {
             self.curriculum_pending = false;

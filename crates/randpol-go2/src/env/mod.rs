@@ -81,6 +81,7 @@ use std::sync::Arc;
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use randpol_core::comm::Communicator;
 use randpol_core::env::{EnvSpec, EpisodeExtras, StepBuffers, StepTimings, VecEnv};
 use rayon::prelude::*;
 
@@ -246,6 +247,9 @@ pub struct Go2VecEnv {
     logs: Logs,
     /// Wall-clock of the serial passes since the last drain.
     serial_wall: f64,
+    /// The other ranks of a data-parallel run, whose finished episodes
+    /// the command curriculum's check pools with this rank's.
+    comm: Arc<dyn Communicator>,
 }
 
 impl Go2VecEnv {
@@ -326,6 +330,7 @@ impl Go2VecEnv {
             curriculum_pending: false,
             logs: Logs::default(),
             serial_wall: 0.0,
+            comm: randpol_core::comm::single_process(),
         };
         env.reset(0, false);
         Ok(env)
@@ -477,6 +482,10 @@ impl Go2VecEnv {
 }
 
 impl VecEnv for Go2VecEnv {
+    fn set_communicator(&mut self, comm: Arc<dyn Communicator>) {
+        self.comm = comm;
+    }
+
     fn spec(&self) -> EnvSpec {
         EnvSpec {
             num_envs: self.consts.cfg.num_envs,

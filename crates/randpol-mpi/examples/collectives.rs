@@ -1,0 +1,210 @@
+//! Run under `mpirun -np N` (the integration test does): each rank holds
+//! its share of one fixed data set, and every combined statistic must equal
+//! what one process computes over the whole set (to rounding), with the
+//! same bits on every rank. Prints one `ok` line per check on rank 0 and
+//! exits non-zero on the first failure.
+
+use randpol_core::algo::ridge::{RidgeOptions, ridge_readout_across, ridge_readout_with};
+use randpol_core::comm::{Communicator, Fingerprint};
+use randpol_core::config::RidgeScale;
+use randpol_core::normalizer::{EmpiricalNormalizer, RewardNormalizer};
+use randpol_core::storage::RolloutStorage;
+
+/// A fixed, irregular data set: row `r`, column `j`.
+fn value(r: usize, j: usize) -> f32 {
+    let x = ((r * 7919 + j * 104_729) % 10_007) as f32 / 10_007.0;
+    (j as f32 + 1.0) * (x - 0.3) * (1.0 + (r % 5) as f32)
+}
+
+fn fail(comm: &dyn Communicator, what: String) -> ! {
+    eprintln!("rank {}: FAILED: {what}", comm.rank());
+    comm.abort(1)
+}
+
+fn close(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-10 * (1.0 + a.abs().max(b.abs()))
+}
+
+fn same_everywhere(comm: &dyn Communicator, what: &str, fp: u64) {
+    let all = comm.all_gather_bytes(&fp.to_le_bytes());
+    if all.iter().any(|b| b[..] != all[0][..]) {
+        fail(comm, format!("{what}: the ranks hold different bits"));
+    }
+}
+
+fn main() {
+    let comm = randpol_mpi::initialize().unwrap_or_else(|e| panic!("{e}"));
+    let comm: &dyn Communicator = comm.as_ref();
+    let (rank, size) = (comm.rank(), comm.size());
+    let say = |s: &str| {
+        if rank == 0 {
+            println!("ok {s}");
+        }
+    };
+
+    // Sums: rank r contributes r + 1 and a value no two ranks share.
+    let mut v = [rank as f64 + 1.0, 0.1 * (rank as f64 + 1.0)];
+    comm.sum_f64(&mut v);
+    let n = size as f64;
+    if v[0] != n * (n + 1.0) / 2.0 {
+        fail(comm, format!("sum_f64 gave {} for {size} ranks", v[0]));
+    }
+    same_everywhere(comm, "sum_f64", Fingerprint::default().f64s(&v).value());
+    let mut w = vec![1.0f32; 5000];
+    w[4999] = rank as f32;
+    comm.sum_f32(&mut w);
+    if w[0] != n as f32 || w[4999] != (n * (n - 1.0) / 2.0) as f32 {
+        fail(comm, format!("sum_f32 gave {} / {}", w[0], w[4999]));
+    }
+    say(&format!("sums over {size} ranks"));
+
+    // Bytes: gather of different lengths, a broadcast, a scatter.
+    let mine = vec![rank as u8; rank + 1];
+    let all = comm.all_gather_bytes(&mine);
+    for (r, b) in all.iter().enumerate() {
+        if b != &vec![r as u8; r + 1] {
+            fail(comm, format!("all_gather_bytes: rank {r}'s part is {b:?}"));
+        }
+    }
+    let mut text = if rank == 0 {
+        b"from rank 0".to_vec()
+    } else {
+        Vec::new()
+    };
+    comm.broadcast_bytes(&mut text);
+    if text != b"from rank 0" {
+        fail(comm, "broadcast_bytes".into());
+    }
+    let parts: Vec<Vec<u8>> = if rank == 0 {
+        (0..size)
+            .map(|r| format!("part {r}").into_bytes())
+            .collect()
+    } else {
+        Vec::new()
+    };
+    if comm.scatter_bytes(&parts) != format!("part {rank}").into_bytes() {
+        fail(comm, "scatter_bytes".into());
+    }
+    say("gather, broadcast and scatter of bytes");
+
+    // The observation normalizer: three batches, this rank's rows of each.
+    let (d, rows) = (7, 64);
+    let mut merged = EmpiricalNormalizer::new(d);
+    let mut single = EmpiricalNormalizer::new(d);
+    for batch in 0..3 {
+        let all: Vec<f32> = (0..rows * size * d)
+            .map(|i| value(batch * 1000 + i / d, i % d))
+            .collect();
+        let part = &all[rank * rows * d..(rank + 1) * rows * d];
+        merged.update_across(part, rows, comm);
+        single.update(&all, rows * size);
+    }
+    for j in 0..d {
+        if !close(merged.mean[j], single.mean[j]) || !close(merged.var[j], single.var[j]) {
+            fail(
+                comm,
+                format!(
+                    "normalizer column {j}: merged mean {} var {}, one process {} {}",
+                    merged.mean[j], merged.var[j], single.mean[j], single.var[j]
+                ),
+            );
+        }
+    }
+    if merged.count != single.count {
+        fail(
+            comm,
+            format!("normalizer count {} != {}", merged.count, single.count),
+        );
+    }
+    same_everywhere(
+        comm,
+        "normalizer",
+        Fingerprint::default()
+            .f64s(&merged.mean)
+            .f64s(&merged.var)
+            .value(),
+    );
+    say(&format!(
+        "normalizer merged over {size} ranks equals one process over the union (count {})",
+        merged.count
+    ));
+
+    // The reward normalizer pools the returns of every rank's envs.
+    let envs = 8;
+    let mut rn = RewardNormalizer::new(envs, 0.9);
+    let mut rn_single = RewardNormalizer::new(envs * size, 0.9);
+    for step in 0..20 {
+        let all: Vec<f32> = (0..envs * size).map(|e| value(step, e)).collect();
+        let mut mine = all[rank * envs..(rank + 1) * envs].to_vec();
+        let mut whole = all.clone();
+        rn.normalize_step_across(&mut mine, &vec![false; envs], comm);
+        rn_single.normalize_step(&mut whole, &vec![false; envs * size]);
+        for e in 0..envs {
+            if (mine[e] - whole[rank * envs + e]).abs() > 1e-5 * (1.0 + whole[e].abs()) {
+                fail(comm, format!("reward normalizer step {step} env {e}"));
+            }
+        }
+    }
+    say("reward normalizer pooled over ranks equals one process over all envs");
+
+    // Advantage normalization over the union of the rollouts.
+    let (t, ne) = (4, 16);
+    let mut st = RolloutStorage::new(ne, t, 1, 1, 1, false);
+    let mut whole = RolloutStorage::new(ne * size, t, 1, 1, 1, false);
+    for (i, a) in st.advantages.iter_mut().enumerate() {
+        *a = value(rank * 10_000 + i, 3);
+    }
+    for r in 0..size {
+        for i in 0..t * ne {
+            whole.advantages[r * t * ne + i] = value(r * 10_000 + i, 3);
+        }
+    }
+    st.normalize_advantages_across(comm);
+    whole.normalize_advantages();
+    for i in 0..t * ne {
+        let want = whole.advantages[rank * t * ne + i];
+        if (st.advantages[i] - want).abs() > 1e-5 {
+            fail(
+                comm,
+                format!("advantage {i}: {} != {want}", st.advantages[i]),
+            );
+        }
+    }
+    say("advantages normalized with the union's mean and std");
+
+    // The ridge fit's normal equations.
+    let (s, f) = (200, 6);
+    let phi_all: Vec<f32> = (0..s * size * f)
+        .map(|i| value(i / f, i % f) * 0.3)
+        .collect();
+    let y_all: Vec<f32> = (0..s * size)
+        .map(|r| phi_all[r * f] - 2.0 * phi_all[r * f + 3] + 0.1 * value(r, 9))
+        .collect();
+    let opts = RidgeOptions {
+        lambda: 1e-2,
+        scale: RidgeScale::Absolute,
+        standardize: true,
+    };
+    let mine = ridge_readout_across(
+        &phi_all[rank * s * f..(rank + 1) * s * f],
+        &y_all[rank * s..(rank + 1) * s],
+        s,
+        f,
+        &opts,
+        comm,
+    )
+    .unwrap_or_else(|e| fail(comm, e));
+    let one = ridge_readout_with(&phi_all, &y_all, s * size, f, &opts).unwrap();
+    for i in 0..=f {
+        if (mine[i] - one[i]).abs() > 1e-4 * (1.0 + one[i].abs()) {
+            fail(comm, format!("ridge weight {i}: {} != {}", mine[i], one[i]));
+        }
+    }
+    same_everywhere(
+        comm,
+        "ridge readout",
+        Fingerprint::default().f32s(&mine).value(),
+    );
+    say("ridge readout from pooled normal equations equals one process's fit");
+    randpol_mpi::finalize();
+}
