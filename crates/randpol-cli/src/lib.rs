@@ -8,6 +8,7 @@ pub mod console;
 pub mod eval;
 pub mod export;
 pub mod interrupt;
+pub mod launch;
 pub mod metrics;
 pub mod play;
 pub mod report;

@@ -69,7 +69,7 @@ fn main() {
     }
     let cli = Cli::parse();
     let result: Result<i32> = match cli.command {
-        Command::Train(args) => train::run(args).map(train::Outcome::exit_code),
+        Command::Train(args) => return train_main(args),
         Command::Eval(args) => eval::run(args).map(|_| 0),
         Command::Export(args) => export::run(args).map(|_| 0),
         Command::Play(args) => play::run(args).map(|_| 0),
@@ -84,6 +84,35 @@ fn main() {
     match result {
         Ok(0) => {}
         Ok(code) => std::process::exit(code),
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            std::process::exit(1);
+        }
+    }
+}
+
+/// `randpol train`, alone or as one rank of an MPI job. A rank that fails
+/// ends the whole job (MPI_Abort): the others are waiting for it in a
+/// collective and would never learn of the error otherwise.
+fn train_main(args: train::TrainArgs) {
+    let comm = match randpol::launch::communicator() {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            std::process::exit(1);
+        }
+    };
+    let (rank, size) = (comm.rank(), comm.size());
+    match train::run_across(args, comm.clone()) {
+        Ok(outcome) => {
+            drop(comm);
+            randpol::launch::finalize();
+            std::process::exit(outcome.exit_code());
+        }
+        Err(e) if size > 1 => {
+            eprintln!("error (rank {rank} of {size}): {e:#}");
+            comm.abort(1);
+        }
         Err(e) => {
             eprintln!("error: {e:#}");
             std::process::exit(1);

@@ -8,10 +8,13 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 use randpol_core::algo::OnPolicyAlgorithm;
 use randpol_core::checkpoint;
+use randpol_core::comm::{Communicator, single_process};
 use randpol_core::config::AlgorithmKind;
 use randpol_core::log_keys::*;
 use randpol_core::runner::{IterationLog, OnPolicyRunner};
+use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use std::time::Instant;
 
 use crate::config::TrainConfig;
@@ -154,6 +157,103 @@ impl Outcome {
 const RESUME_OVERRIDABLE: &str = "runner.max_iterations";
 
 pub fn run(args: TrainArgs) -> Result<Outcome> {
+    run_across(args, single_process())
+}
+
+/// What rank 0 settles before any rank builds anything (the resolved
+/// config, the run directory), broadcast so that every rank trains exactly
+/// rank 0's run, with no shared file system needed.
+#[derive(Serialize, Deserialize)]
+struct Plan {
+    config_toml: String,
+    run_dir: PathBuf,
+    resuming: bool,
+}
+
+/// `randpol train` as one rank of the data-parallel run `comm` (a run of
+/// one for [`SingleProcess`](randpol_core::comm::SingleProcess)): every
+/// rank simulates its own envs and takes the same updates; rank 0 alone
+/// reads and writes the run directory and prints.
+pub fn run_across(args: TrainArgs, comm: Arc<dyn Communicator>) -> Result<Outcome> {
+    let root = comm.rank() == 0;
+    let mut plan_bytes = Vec::new();
+    let mut settled = None;
+    if root {
+        let (cfg, run_dir, resuming, walking) = settle(&args)?;
+        plan_bytes = serde_json::to_vec(&Plan {
+            config_toml: cfg.to_toml(),
+            run_dir: run_dir.clone(),
+            resuming,
+        })?;
+        settled = Some((cfg, walking));
+    }
+    comm.broadcast_bytes(&mut plan_bytes);
+    let plan: Plan = serde_json::from_slice(&plan_bytes).context("rank 0's run plan")?;
+    let (cfg, walking) = match settled {
+        Some(s) => s,
+        None => (
+            TrainConfig::from_toml(&plan.config_toml, "rank 0's resolved config", &[])?,
+            None,
+        ),
+    };
+    let (run_dir, resuming) = (plan.run_dir, plan.resuming);
+    if cfg.runner.threads > 0 {
+        // Ignored if the global pool already exists (tests running in one process).
+        let _ = rayon::ThreadPoolBuilder::new()
+            .num_threads(cfg.runner.threads)
+            .build_global();
+    }
+    if root && comm.size() > 1 {
+        println!(
+            "data-parallel run: {} ({} envs per rank, {} in all)",
+            comm.describe(),
+            cfg.task.spec().num_envs,
+            cfg.task.spec().num_envs * comm.size()
+        );
+        if let Some(note) = crate::launch::oversubscription_note(cfg.runner.threads) {
+            println!("note: {note}");
+        }
+    }
+    let config_text = cfg.to_toml();
+    let env = cfg.task.build()?;
+    // The algorithm seam: one arm per implementation of
+    // `OnPolicyAlgorithm`. PPO's serves both kinds; RANDPOL is a model
+    // choice inside it. A new algorithm adds its arm here, built with
+    // `OnPolicyRunner::with_algorithm_across`.
+    match cfg.algorithm.kind {
+        AlgorithmKind::Ppo | AlgorithmKind::Randpol => {
+            let runner = OnPolicyRunner::new_across(
+                cfg.algorithm.clone(),
+                cfg.model.clone(),
+                cfg.runner.clone(),
+                env,
+                comm,
+            )
+            .map_err(anyhow::Error::msg)?;
+            train_runner(
+                runner,
+                &cfg,
+                &run_dir,
+                resuming,
+                &config_text,
+                &args,
+                walking,
+            )
+        }
+    }
+}
+
+/// Rank 0's part before anything is built: the config (the run's own when
+/// resuming, with only the iteration budget open to change), the run
+/// directory and its config file, and the walking criterion.
+fn settle(
+    args: &TrainArgs,
+) -> Result<(
+    TrainConfig,
+    PathBuf,
+    bool,
+    Option<crate::report::WalkingCriterion>,
+)> {
     let (cfg, run_dir, resuming) = match &args.resume {
         Some(dir) => {
             // Everything but the iteration budget is fixed by the run: any
@@ -212,12 +312,6 @@ pub fn run(args: TrainArgs) -> Result<Outcome> {
             )?,
         ),
     };
-    if cfg.runner.threads > 0 {
-        // Ignored if the global pool already exists (tests running in one process).
-        let _ = rayon::ThreadPoolBuilder::new()
-            .num_threads(cfg.runner.threads)
-            .build_global();
-    }
     std::fs::create_dir_all(run_dir.join("checkpoints"))
         .with_context(|| format!("cannot create {}", run_dir.display()))?;
     let config_text = cfg.to_toml();
@@ -226,35 +320,14 @@ pub fn run(args: TrainArgs) -> Result<Outcome> {
             .with_context(|| format!("cannot write {}/config.toml", run_dir.display()))?;
     }
 
-    let env = cfg.task.build()?;
-    // The algorithm seam: one arm per implementation of
-    // `OnPolicyAlgorithm`. PPO's serves both kinds; RANDPOL is a model
-    // choice inside it. A new algorithm adds its arm here, built with
-    // `OnPolicyRunner::with_algorithm`.
-    match cfg.algorithm.kind {
-        AlgorithmKind::Ppo | AlgorithmKind::Randpol => {
-            let runner = OnPolicyRunner::new(
-                cfg.algorithm.clone(),
-                cfg.model.clone(),
-                cfg.runner.clone(),
-                env,
-            )
-            .map_err(anyhow::Error::msg)?;
-            train_runner(
-                runner,
-                &cfg,
-                &run_dir,
-                resuming,
-                &config_text,
-                &args,
-                walking,
-            )
-        }
-    }
+    Ok((cfg, run_dir, resuming, walking))
 }
 
 /// Resumes (when asked), trains, logs, checkpoints and prints the summary:
-/// everything after the runner is built, for any algorithm.
+/// everything after the runner is built, for any algorithm. In a run of
+/// several ranks, every decision that leads to a collective (stop, save,
+/// the walking criterion) is agreed on before it is acted on, and only
+/// rank 0 touches the run directory or the console.
 fn train_runner<A: OnPolicyAlgorithm>(
     mut runner: OnPolicyRunner<A>,
     cfg: &TrainConfig,
@@ -264,29 +337,15 @@ fn train_runner<A: OnPolicyAlgorithm>(
     args: &TrainArgs,
     walking: Option<crate::report::WalkingCriterion>,
 ) -> Result<Outcome> {
+    let comm = runner.communicator().clone();
+    let root = comm.rank() == 0;
     if resuming {
-        let mut loaded = false;
-        for (it, path) in list_checkpoints(run_dir) {
-            match checkpoint::load(&path, &mut runner) {
-                Ok(()) => {
-                    println!(
-                        "resuming {} from iteration {it} ({})",
-                        run_dir.display(),
-                        path.display()
-                    );
-                    loaded = true;
-                    break;
-                }
-                Err(e) => eprintln!("warning: {e}; trying the previous checkpoint"),
-            }
+        if comm.size() == 1 {
+            resume_single(&mut runner, run_dir)?;
+        } else {
+            resume_ranks(&mut runner, run_dir)?;
         }
-        if !loaded {
-            bail!(
-                "{} has no readable checkpoint to resume from",
-                run_dir.display()
-            );
-        }
-        if !args.source.overrides.is_empty() {
+        if root && !args.source.overrides.is_empty() {
             // Only once the run is known to go on, so a refused resume
             // leaves the run's config as it was.
             if cfg.runner.max_iterations < runner.iteration {
@@ -301,24 +360,37 @@ fn train_runner<A: OnPolicyAlgorithm>(
                 .with_context(|| format!("cannot write {}", path.display()))?;
         }
     }
-    let mut metrics = MetricsCsv::open(run_dir.join("metrics.csv"), runner.iteration)?;
-    let mut events = EventWriter::create(run_dir).with_context(|| {
-        format!(
-            "cannot create a TensorBoard event file in {}",
-            run_dir.display()
-        )
-    })?;
-    // A run killed without its final checkpoint logged iterations past the
-    // one resumed from; this run logs them again (with the same values,
-    // resume being bit-identical), and the marker makes TensorBoard drop
-    // the old copies. A fresh run over an unfinished one (no checkpoint,
-    // so allowed) marks step 1, which retires the old file whole, as the
-    // CSV's rows are.
-    events
-        .write_restart(runner.iteration as i64 + 1, tensorboard::unix_time())
-        .with_context(|| format!("cannot write {}", events.path().display()))?;
+    runner
+        .check_in_sync(&format!(
+            "at iteration {} before training",
+            runner.iteration
+        ))
+        .map_err(anyhow::Error::msg)?;
+    let mut files = match root {
+        false => None,
+        true => {
+            let metrics = MetricsCsv::open(run_dir.join("metrics.csv"), runner.iteration)?;
+            let mut events = EventWriter::create(run_dir).with_context(|| {
+                format!(
+                    "cannot create a TensorBoard event file in {}",
+                    run_dir.display()
+                )
+            })?;
+            // A run killed without its final checkpoint logged iterations past the
+            // one resumed from; this run logs them again (with the same values,
+            // resume being bit-identical), and the marker makes TensorBoard drop
+            // the old copies. A fresh run over an unfinished one (no checkpoint,
+            // so allowed) marks step 1, which retires the old file whole, as the
+            // CSV's rows are.
+            events
+                .write_restart(runner.iteration as i64 + 1, tensorboard::unix_time())
+                .with_context(|| format!("cannot write {}", events.path().display()))?;
+            Some(RunFiles { metrics, events })
+        }
+    };
     // The rows so far, for the walking criterion, which pools the last
-    // 100 episodes over as many iterations as they take.
+    // 100 episodes over as many iterations as they take (rank 0's).
+    let mut already_walked = false;
     let mut walking = match walking {
         None => None,
         Some(c) => {
@@ -334,14 +406,20 @@ fn train_runner<A: OnPolicyAlgorithm>(
                     run_dir.display(),
                     p.iteration
                 );
-                return Ok(Outcome::Completed);
+                already_walked = true;
             }
             Some((c, rows))
         }
     };
+    if agree(comm.as_ref(), already_walked) {
+        return Ok(Outcome::Completed);
+    }
     let steps_per_iter = runner.steps_per_iteration();
     let max_it = cfg.runner.max_iterations;
-    let elapsed_before = metrics.last(TIME_ELAPSED).unwrap_or(0.0);
+    let elapsed_before = files
+        .as_ref()
+        .and_then(|f| f.metrics.last(TIME_ELAPSED))
+        .unwrap_or(0.0);
     // Installed only now: until here nothing needs saving, and a signal's
     // default action ends setup (the MuJoCo build, say) at once.
     if let Err(e) = interrupt::install() {
@@ -350,12 +428,24 @@ fn train_runner<A: OnPolicyAlgorithm>(
         );
     }
     interrupt::reset();
-    let mut console = Console::new(runner.iteration, max_it);
+    interrupt::describe_run(run_dir, comm.size(), root);
+    let mut console = root.then(|| Console::new(runner.iteration, max_it));
+    let say = |console: &Option<Console>, text: &str| {
+        if let Some(c) = console {
+            c.print(text);
+        }
+    };
     let start = Instant::now();
     let mut last_saved = runner.iteration;
     let mut done_here = 0;
     let mut last_log: Option<IterationLog> = None;
-    while runner.iteration < max_it && !interrupt::requested() {
+    let mut stop = false;
+    loop {
+        // A signal on any rank stops every rank at the same iteration.
+        stop = stop || agree(comm.as_ref(), interrupt::requested());
+        if runner.iteration >= max_it || stop {
+            break;
+        }
         interrupt::in_iteration(true);
         let log = runner.run_iteration();
         interrupt::in_iteration(false);
@@ -364,16 +454,20 @@ fn train_runner<A: OnPolicyAlgorithm>(
             .with_context(|| format!("training {}", run_dir.display()))?;
         let elapsed = elapsed_before + start.elapsed().as_secs_f64();
         let r = row(&log, steps_per_iter, elapsed);
-        metrics.push(&r)?;
-        let walked = walking.as_mut().is_some_and(|(c, rows)| {
-            rows.push_row(&r);
-            rows.first_walking(c).is_some()
-        });
-        events
-            .write_scalars(log.iteration as i64, tensorboard::unix_time(), &r[1..])
-            .with_context(|| format!("cannot write {}", events.path().display()))?;
+        let mut walked = false;
+        if let Some(f) = files.as_mut() {
+            f.metrics.push(&r)?;
+            walked = walking.as_mut().is_some_and(|(c, rows)| {
+                rows.push_row(&r);
+                rows.first_walking(c).is_some()
+            });
+            f.events
+                .write_scalars(log.iteration as i64, tensorboard::unix_time(), &r[1..])
+                .with_context(|| format!("cannot write {}", f.events.path().display()))?;
+        }
+        let walked = agree(comm.as_ref(), walked);
         if log.iteration % cfg.runner.save_interval == 0 || log.iteration == max_it || walked {
-            save(run_dir, &runner, config_text, &mut metrics, &mut events)?;
+            save(run_dir, &runner, config_text, files.as_mut())?;
             last_saved = log.iteration;
         }
         done_here += 1;
@@ -382,24 +476,29 @@ fn train_runner<A: OnPolicyAlgorithm>(
             done_here,
             max_it - log.iteration,
         );
-        console.iteration(&log, steps_per_iter, eta);
-        if log.iteration % args.log_interval.max(1) == 0 || log.iteration == max_it {
-            if !console.is_bar() {
-                console.print(&console::plain_line(&log, max_it, steps_per_iter));
+        if let Some(console) = &console {
+            console.iteration(&log, steps_per_iter, eta);
+            if log.iteration % args.log_interval.max(1) == 0 || log.iteration == max_it {
+                if !console.is_bar() {
+                    console.print(&console::plain_line(&log, max_it, steps_per_iter));
+                }
+                console.print(&console::summary_block(
+                    &log,
+                    max_it,
+                    steps_per_iter,
+                    elapsed,
+                    eta,
+                ));
             }
-            console.print(&console::summary_block(
-                &log,
-                max_it,
-                steps_per_iter,
-                elapsed,
-                eta,
-            ));
         }
         if walked {
-            console.print(&format!(
-                "walking criterion met at iteration {} ({} env steps, {:.0} s)",
-                log.iteration, log.total_steps, elapsed
-            ));
+            say(
+                &console,
+                &format!(
+                    "walking criterion met at iteration {} ({} env steps, {:.0} s)",
+                    log.iteration, log.total_steps, elapsed
+                ),
+            );
         }
         last_log = Some(log);
         if walked || args.stop_after.is_some_and(|n| done_here >= n) {
@@ -408,70 +507,260 @@ fn train_runner<A: OnPolicyAlgorithm>(
     }
     // A signal during the last iteration of the run changes nothing: the
     // run is complete and saved.
-    let interrupted = interrupt::requested() && runner.iteration < max_it;
+    let interrupted = stop && runner.iteration < max_it;
     if interrupted && last_saved != runner.iteration {
-        save(run_dir, &runner, config_text, &mut metrics, &mut events)?;
+        save(run_dir, &runner, config_text, files.as_mut())?;
         last_saved = runner.iteration;
     }
-    metrics.sync()?;
-    events
-        .sync()
-        .with_context(|| format!("cannot sync {}", events.path().display()))?;
-    console.finish();
-    if let Some(log) = last_log {
+    if let Some(f) = files.as_mut() {
+        f.sync()?;
+    }
+    if let Some(c) = console.as_mut() {
+        c.finish();
+    }
+    if let (Some(log), Some(f)) = (last_log, files.as_ref()) {
         let (trainable, total) = (
             runner.model().layout().total,
             runner.model().layout().total + runner.model().frozen_layout().total,
         );
-        console.print("");
-        console.print(
+        say(&console, "");
+        say(
+            &console,
             "| run | iterations | env steps | mean reward (last 100 episodes) | mean episode length | learning s/iter | trainable | total | wall-clock s |",
         );
-        console.print("|---|---|---|---|---|---|---|---|---|");
-        console.print(&format!(
-            "| {} | {} | {} | {} | {} | {:.4} | {} | {} | {:.1} |",
-            run_dir.display(),
-            log.iteration,
-            log.total_steps,
-            or_dash(log.mean_reward, 2),
-            or_dash(log.mean_episode_length, 1),
-            metrics.mean(PERF_LEARNING_TIME).unwrap_or(0.0),
-            crate::group_thousands(trainable),
-            crate::group_thousands(total),
-            elapsed_before + start.elapsed().as_secs_f64(),
-        ));
+        say(&console, "|---|---|---|---|---|---|---|---|---|");
+        say(
+            &console,
+            &format!(
+                "| {} | {} | {} | {} | {} | {:.4} | {} | {} | {:.1} |",
+                run_dir.display(),
+                log.iteration,
+                log.total_steps,
+                or_dash(log.mean_reward, 2),
+                or_dash(log.mean_episode_length, 1),
+                f.metrics.mean(PERF_LEARNING_TIME).unwrap_or(0.0),
+                crate::group_thousands(trainable),
+                crate::group_thousands(total),
+                elapsed_before + start.elapsed().as_secs_f64(),
+            ),
+        );
     }
     if !interrupted {
         return Ok(Outcome::Completed);
     }
-    console.print("");
+    say(&console, "");
     if last_saved == 0 {
-        console.print("stopped before the first iteration finished; nothing to resume");
+        say(
+            &console,
+            "stopped before the first iteration finished; nothing to resume",
+        );
     } else {
-        console.print(&format!(
-            "stopped at iteration {last_saved}/{max_it}; saved {}\ncontinue with: randpol train --resume {}",
-            checkpoint_path(run_dir, last_saved).display(),
-            run_dir.display()
-        ));
+        say(
+            &console,
+            &format!(
+                "stopped at iteration {last_saved}/{max_it}; saved {}\ncontinue with: randpol train --resume {}",
+                checkpoint_path(run_dir, last_saved).display(),
+                run_dir.display()
+            ),
+        );
     }
     Ok(Outcome::Interrupted)
 }
 
+/// True on every rank when `local` holds on any (a no-op for one rank).
+fn agree(comm: &dyn Communicator, local: bool) -> bool {
+    let mut v = [f64::from(u8::from(local))];
+    comm.sum_f64(&mut v);
+    v[0] > 0.0
+}
+
+/// Rank 0's open logs.
+struct RunFiles {
+    metrics: MetricsCsv,
+    events: EventWriter,
+}
+
+impl RunFiles {
+    fn sync(&mut self) -> Result<()> {
+        self.metrics.sync()?;
+        self.events
+            .sync()
+            .with_context(|| format!("cannot sync {}", self.events.path().display()))
+    }
+}
+
+/// The newest checkpoint of the run that loads, the newer ones refused
+/// with a warning.
+fn resume_single<A: OnPolicyAlgorithm>(
+    runner: &mut OnPolicyRunner<A>,
+    run_dir: &Path,
+) -> Result<()> {
+    for (it, path) in list_checkpoints(run_dir) {
+        match checkpoint::load(&path, runner) {
+            Ok(()) => {
+                println!(
+                    "resuming {} from iteration {it} ({})",
+                    run_dir.display(),
+                    path.display()
+                );
+                let old_ranks = checkpoint::ranks_of(&path)?;
+                if old_ranks > 1 {
+                    println!("{}", rank_change_note(old_ranks, 1));
+                }
+                return Ok(());
+            }
+            Err(e) => eprintln!("warning: {e}; trying the previous checkpoint"),
+        }
+    }
+    bail!(
+        "{} has no readable checkpoint to resume from",
+        run_dir.display()
+    )
+}
+
+/// What a resume with `size` ranks does to a run that `old` ranks wrote.
+fn rank_change_note(old: usize, size: usize) -> String {
+    let ranks = |a: usize, b: usize| match a == b {
+        true => format!("rank {a}"),
+        false => format!("ranks {a}-{b}"),
+    };
+    let kept = ranks(0, old.min(size) - 1);
+    let rest = if size > old {
+        format!(
+            "; {} start from copies of rank 0's envs with random draws of their own",
+            ranks(old, size - 1)
+        )
+    } else {
+        format!("; the envs of {} are dropped", ranks(size, old - 1))
+    };
+    format!(
+        "note: the checkpoint was written by {old} rank{} and this run has {size}: {kept} go{} on with {} own envs{rest}. The model, optimizer and normalizers carry over, but the run is no longer the one an uninterrupted {old}-rank run would have been.",
+        if old == 1 { "" } else { "s" },
+        if old.min(size) == 1 { "es" } else { "" },
+        if old.min(size) == 1 { "its" } else { "their" },
+    )
+}
+
+/// A rank's own file beside the run's checkpoint `main` (rank 0's).
+pub fn rank_checkpoint_path(main: &Path, rank: usize) -> PathBuf {
+    let name = main.file_name().and_then(|n| n.to_str()).unwrap_or("");
+    let stem = name.strip_suffix(".safetensors").unwrap_or(name);
+    main.with_file_name(format!("{stem}.rank{rank}.safetensors"))
+}
+
+/// Resume of a run of several ranks: rank 0 finds the newest checkpoint
+/// whose every needed part reads back whole and sends each rank its part:
+/// its own file when the checkpoint has one for it (same rank count, or a
+/// rank below the old count), rank 0's otherwise, which that rank then
+/// continues from as a copy with draws of its own.
+fn resume_ranks<A: OnPolicyAlgorithm>(
+    runner: &mut OnPolicyRunner<A>,
+    run_dir: &Path,
+) -> Result<()> {
+    let comm = runner.communicator().clone();
+    let size = comm.size();
+    // (bytes, whether it is the rank's own) per rank, on rank 0.
+    let mut parts: Vec<Vec<u8>> = Vec::new();
+    let mut header = Vec::new();
+    if comm.rank() == 0 {
+        let mut found = None;
+        for (it, path) in list_checkpoints(run_dir) {
+            match read_rank_parts(&path, size) {
+                Ok((old_ranks, files)) => {
+                    found = Some((it, path, old_ranks, files));
+                    break;
+                }
+                Err(e) => eprintln!("warning: {e:#}; trying the previous checkpoint"),
+            }
+        }
+        let Some((it, path, old_ranks, files)) = found else {
+            bail!(
+                "{} has no readable checkpoint to resume from",
+                run_dir.display()
+            );
+        };
+        println!(
+            "resuming {} from iteration {it} ({}, written by {old_ranks} rank{})",
+            run_dir.display(),
+            path.display(),
+            if old_ranks == 1 { "" } else { "s" }
+        );
+        if old_ranks != size {
+            println!("{}", rank_change_note(old_ranks, size));
+        }
+        header = serde_json::to_vec(&(path, old_ranks))?;
+        parts = files;
+    }
+    comm.broadcast_bytes(&mut header);
+    let (path, old_ranks): (PathBuf, usize) = serde_json::from_slice(&header)?;
+    let mine = comm.scatter_bytes(&parts);
+    let rank = comm.rank();
+    let label = if rank < old_ranks && rank > 0 {
+        rank_checkpoint_path(&path, rank)
+    } else {
+        path
+    };
+    checkpoint::load_bytes(&label, &mine, runner)
+        .map_err(|e| anyhow::anyhow!("rank {rank}: {e}"))?;
+    if rank >= old_ranks {
+        runner.fork_rank_state().map_err(anyhow::Error::msg)?;
+    }
+    Ok(())
+}
+
+/// The bytes each of `size` ranks resumes from, for the checkpoint `main`
+/// (each one checked to read back whole), and the ranks that wrote it.
+fn read_rank_parts(main: &Path, size: usize) -> Result<(usize, Vec<Vec<u8>>)> {
+    checkpoint::verify(main)?;
+    let old_ranks = checkpoint::ranks_of(main)?;
+    let main_bytes =
+        std::fs::read(main).with_context(|| format!("cannot read {}", main.display()))?;
+    let mut parts = vec![main_bytes.clone()];
+    for rank in 1..size {
+        if rank < old_ranks {
+            let p = rank_checkpoint_path(main, rank);
+            checkpoint::verify(&p)?;
+            parts.push(std::fs::read(&p).with_context(|| format!("cannot read {}", p.display()))?);
+        } else {
+            parts.push(main_bytes.clone());
+        }
+    }
+    Ok((old_ranks, parts))
+}
+
 /// A checkpoint, with the rows logged so far forced to disk alongside it.
+/// With several ranks, rank 0 writes every rank's part: the other ranks'
+/// files first and its own, the one a resume looks for, last, so a
+/// checkpoint that is listed has all its parts.
 fn save<A: OnPolicyAlgorithm>(
     run_dir: &Path,
     runner: &OnPolicyRunner<A>,
     config_text: &str,
-    metrics: &mut MetricsCsv,
-    events: &mut EventWriter,
+    files: Option<&mut RunFiles>,
 ) -> Result<()> {
-    checkpoint::save(
-        &checkpoint_path(run_dir, runner.iteration),
-        runner,
-        config_text,
-    )?;
-    metrics.sync()?;
-    events
-        .sync()
-        .with_context(|| format!("cannot sync {}", events.path().display()))
+    let main = checkpoint_path(run_dir, runner.iteration);
+    let comm = runner.communicator();
+    if comm.size() == 1 {
+        checkpoint::save(&main, runner, config_text)?;
+    } else {
+        let label = match comm.rank() {
+            0 => main.clone(),
+            r => rank_checkpoint_path(&main, r),
+        };
+        let bytes = checkpoint::to_bytes(&label, runner, config_text)?;
+        let parts = comm.gather_bytes(&bytes);
+        for (rank, part) in parts.iter().enumerate().skip(1) {
+            let p = rank_checkpoint_path(&main, rank);
+            checkpoint::write_atomic(&p, part)
+                .with_context(|| format!("cannot write {}", p.display()))?;
+        }
+        if let Some(own) = parts.first() {
+            checkpoint::write_atomic(&main, own)
+                .with_context(|| format!("cannot write {}", main.display()))?;
+        }
+    }
+    match files {
+        Some(f) => f.sync(),
+        None => Ok(()),
+    }
 }

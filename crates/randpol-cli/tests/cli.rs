@@ -581,3 +581,26 @@ fn the_flat_go2_task_trains_end_to_end_on_mujoco() {
         "{csv}"
     );
 }
+
+/// A binary built without the `mpi` feature, started by a launcher as one
+/// of several ranks, refuses with what to do instead of training alone N
+/// times into one run directory.
+#[cfg(not(feature = "mpi"))]
+#[test]
+fn train_under_a_launcher_without_mpi_support_says_how_to_build_it() {
+    let dir = common::temp_dir("no-mpi");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_randpol"))
+        .args(["train", "--preset", "pendulum-randpol", "--out"])
+        .arg(&dir)
+        .env("OMPI_COMM_WORLD_RANK", "0")
+        .env("OMPI_COMM_WORLD_SIZE", "2")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(
+        err.contains("built without MPI support") && err.contains("--features mpi"),
+        "{err}"
+    );
+    assert!(!dir.join("config.toml").exists());
+}

@@ -47,6 +47,9 @@ struct RunnerState {
     obs_normalizer_count: Option<u64>,
     critic_normalizer_count: Option<u64>,
     env: serde_json::Value,
+    /// The ranks of the data-parallel run that wrote it (absent: one).
+    #[serde(default)]
+    ranks: Option<usize>,
 }
 
 /// The order format 1 has always written the run state's keys in, the
@@ -237,6 +240,17 @@ pub fn save<A: OnPolicyAlgorithm>(
     runner: &OnPolicyRunner<A>,
     config_toml: &str,
 ) -> Result<(), CheckpointError> {
+    let bytes = to_bytes(path, runner, config_toml)?;
+    write_atomic(path, &bytes).map_err(|e| err(path, format!("cannot write: {e}")))
+}
+
+/// The bytes [`save`] writes (`path` names the file in messages): what a
+/// rank of a data-parallel run sends to rank 0, which writes every rank's.
+pub fn to_bytes<A: OnPolicyAlgorithm>(
+    path: &Path,
+    runner: &OnPolicyRunner<A>,
+    config_toml: &str,
+) -> Result<Vec<u8>, CheckpointError> {
     let mut out = CheckpointWriter::default();
     let fail = |e: String| err(path, e);
     runner.algo.save_checkpoint(&mut out).map_err(fail)?;
@@ -266,6 +280,10 @@ pub fn save<A: OnPolicyAlgorithm>(
     )
     .map_err(fail)?;
     out.state("env", &runner.env.save_state()).map_err(fail)?;
+    let ranks = runner.communicator().size();
+    if ranks > 1 {
+        out.state("ranks", &ranks).map_err(fail)?;
+    }
     let mut meta = HashMap::new();
     meta.insert("randpol.format".to_string(), FORMAT_VERSION.to_string());
     meta.insert("config".to_string(), config_toml.to_string());
@@ -280,9 +298,16 @@ pub fn save<A: OnPolicyAlgorithm>(
             )
         })
         .collect();
-    let bytes = safetensors::serialize(views, Some(meta))
-        .map_err(|e| err(path, format!("cannot serialize: {e}")))?;
-    write_atomic(path, &bytes).map_err(|e| err(path, format!("cannot write: {e}")))
+    safetensors::serialize(views, Some(meta))
+        .map_err(|e| err(path, format!("cannot serialize: {e}")))
+}
+
+/// The number of ranks of the run that wrote the checkpoint (1 for a run of one).
+pub fn ranks_of(path: &Path) -> Result<usize, CheckpointError> {
+    let bytes = std::fs::read(path).map_err(|e| err(path, format!("cannot read: {e}")))?;
+    let (m, _) = parse(path, &bytes)?;
+    let (_, state) = open(path, &bytes, &m)?;
+    Ok(state.ranks.unwrap_or(1))
 }
 
 fn parse(path: &Path, bytes: &[u8]) -> Result<(HashMap<String, String>, usize), CheckpointError> {
@@ -450,8 +475,18 @@ pub fn load<A: OnPolicyAlgorithm>(
     runner: &mut OnPolicyRunner<A>,
 ) -> Result<(), CheckpointError> {
     let bytes = std::fs::read(path).map_err(|e| err(path, format!("cannot read: {e}")))?;
-    let (m, _) = parse(path, &bytes)?;
-    let (ckpt, state) = open(path, &bytes, &m)?;
+    load_bytes(path, &bytes, runner)
+}
+
+/// [`load`] from a checkpoint file's bytes (`path` names it in messages):
+/// how a rank of a data-parallel run restores the part rank 0 read for it.
+pub fn load_bytes<A: OnPolicyAlgorithm>(
+    path: &Path,
+    bytes: &[u8],
+    runner: &mut OnPolicyRunner<A>,
+) -> Result<(), CheckpointError> {
+    let (m, _) = parse(path, bytes)?;
+    let (ckpt, state) = open(path, bytes, &m)?;
     let restored = runner.algo.read_checkpoint(&ckpt)?;
     let st = &ckpt.tensors;
     let mut norms = Vec::new();

@@ -53,6 +53,9 @@ pub trait Communicator: Send + Sync {
     fn broadcast_bytes(&self, buf: &mut Vec<u8>);
     /// Every rank's `mine`, in rank order, on every rank.
     fn all_gather_bytes(&self, mine: &[u8]) -> Vec<Vec<u8>>;
+    /// Every rank's `mine`, in rank order, on rank 0 (other ranks get an
+    /// empty list).
+    fn gather_bytes(&self, mine: &[u8]) -> Vec<Vec<u8>>;
     /// Rank 0 passes one part per rank; each rank gets its own part back
     /// (rank 0 its `parts[0]`). Other ranks pass an empty slice.
     fn scatter_bytes(&self, parts: &[Vec<u8>]) -> Vec<u8>;
@@ -82,6 +85,9 @@ impl Communicator for SingleProcess {
     fn sum_f32(&self, _buf: &mut [f32]) {}
     fn broadcast_bytes(&self, _buf: &mut Vec<u8>) {}
     fn all_gather_bytes(&self, mine: &[u8]) -> Vec<Vec<u8>> {
+        vec![mine.to_vec()]
+    }
+    fn gather_bytes(&self, mine: &[u8]) -> Vec<Vec<u8>> {
         vec![mine.to_vec()]
     }
     fn scatter_bytes(&self, parts: &[Vec<u8>]) -> Vec<u8> {

@@ -235,6 +235,13 @@ pub trait VecEnv: Send {
     /// decision is per env need nothing, which is this default.
     fn set_communicator(&mut self, _comm: std::sync::Arc<dyn crate::comm::Communicator>) {}
 
+    /// Draws everything random from here on (resets, commands, pushes)
+    /// from `seed`, leaving the envs' state as it is: a rank that goes on
+    /// from a copy of another rank's envs (a resume with more ranks than
+    /// the checkpoint's) then makes draws of its own. An env without such
+    /// draws needs nothing, which is this default.
+    fn reseed(&mut self, _seed: u64) {}
+
     /// Complete state (physics, counters, RNG) for bit-identical resume.
     fn save_state(&self) -> serde_json::Value;
 

@@ -413,6 +413,21 @@ impl<A: OnPolicyAlgorithm> OnPolicyRunner<A> {
         fp.value()
     }
 
+    /// After a resume from another rank's checkpoint (the run had fewer
+    /// ranks than now): this rank goes on from the copy of rank 0's envs it
+    /// loaded, with random draws of its own from here on (the env's and the
+    /// action noise, seeded from the rank and the iteration, so they repeat
+    /// no earlier stream); the copies part within a few steps. Everything
+    /// shared (model, optimizer, normalizers, counters, curricula) stays as
+    /// loaded.
+    pub fn fork_rank_state(&mut self) -> Result<(), String> {
+        let rank = self.comm.rank();
+        let seed = rank_seed(self.runner_cfg.seed ^ ((self.iteration as u64) << 32), rank);
+        self.env.reseed(env_seed(seed));
+        self.algo.reseed(seed);
+        Ok(())
+    }
+
     /// Checks that every rank holds what rank 0 holds (see
     /// [`sync_fingerprint`](Self::sync_fingerprint)); `when` says at which
     /// point, for the message. Collective.

@@ -85,6 +85,17 @@ fn main() {
     if comm.scatter_bytes(&parts) != format!("part {rank}").into_bytes() {
         fail(comm, "scatter_bytes".into());
     }
+    let gathered = comm.gather_bytes(format!("from {rank}").as_bytes());
+    let want: Vec<Vec<u8>> = if rank == 0 {
+        (0..size)
+            .map(|r| format!("from {r}").into_bytes())
+            .collect()
+    } else {
+        Vec::new()
+    };
+    if gathered != want {
+        fail(comm, format!("gather_bytes gave {gathered:?}"));
+    }
     say("gather, broadcast and scatter of bytes");
 
     // The observation normalizer: three batches, this rank's rows of each.
@@ -140,7 +151,8 @@ fn main() {
         rn.normalize_step_across(&mut mine, &vec![false; envs], comm);
         rn_single.normalize_step(&mut whole, &vec![false; envs * size]);
         for e in 0..envs {
-            if (mine[e] - whole[rank * envs + e]).abs() > 1e-5 * (1.0 + whole[e].abs()) {
+            let want = whole[rank * envs + e];
+            if (mine[e] - want).abs() > 1e-5 * (1.0 + want.abs()) {
                 fail(comm, format!("reward normalizer step {step} env {e}"));
             }
         }

@@ -173,6 +173,22 @@ impl Collectives for MpiCommunicator {
         })
     }
 
+    fn gather_bytes(&self, mine: &[u8]) -> Vec<Vec<u8>> {
+        let (rank, size) = (self.rank, self.size);
+        self.with(mine.len(), |inner| {
+            if rank == 0 {
+                let mut all = vec![mine.to_vec()];
+                for r in 1..size {
+                    all.push(inner.world.process_at_rank(r as i32).receive_vec::<u8>().0);
+                }
+                all
+            } else {
+                inner.world.process_at_rank(0).send(mine);
+                Vec::new()
+            }
+        })
+    }
+
     fn scatter_bytes(&self, parts: &[Vec<u8>]) -> Vec<u8> {
         let (rank, size) = (self.rank, self.size);
         let bytes = parts.iter().map(Vec::len).sum();

@@ -213,6 +213,10 @@ impl VecEnv for PendulumVecEnv {
         }
     }
 
+    fn reseed(&mut self, seed: u64) {
+        self.rng = ChaCha8Rng::seed_from_u64(seed);
+    }
+
     fn reset(&mut self, seed: u64, random_episode_length: bool) {
         self.rng = ChaCha8Rng::seed_from_u64(seed);
         for env in 0..self.num_envs {

@@ -105,6 +105,11 @@ pub trait OnPolicyAlgorithm: Send {
         Ok(())
     }
 
+    /// Draws the algorithm's own randomness (action noise, shuffles) from
+    /// `seed` from here on; see
+    /// [`OnPolicyRunner::fork_rank_state`](crate::runner::OnPolicyRunner::fork_rank_state).
+    fn reseed(&mut self, _seed: u64) {}
+
     /// A fingerprint of everything every rank must hold identically after an
     /// update (the trainable parameters by default; an algorithm adds its
     /// optimizer and schedule state), compared across ranks after each one.

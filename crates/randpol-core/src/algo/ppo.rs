@@ -317,6 +317,11 @@ impl OnPolicyAlgorithm for Ppo {
         Ok(())
     }
 
+    fn reseed(&mut self, seed: u64) {
+        self.action_rng = stream(seed, Stream::ActionNoise);
+        self.update.shuffle_rng = stream(seed, Stream::Shuffle);
+    }
+
     fn sync_fingerprint(&self) -> u64 {
         let mut fp = Fingerprint::default();
         let adam = &self.update.adam;

@@ -486,6 +486,13 @@ impl VecEnv for Go2VecEnv {
         self.comm = comm;
     }
 
+    fn reseed(&mut self, seed: u64) {
+        for (i, slot) in self.envs.iter_mut().enumerate() {
+            slot.rng = ChaCha8Rng::seed_from_u64(seed);
+            slot.rng.set_stream(i as u64);
+        }
+    }
+
     fn spec(&self) -> EnvSpec {
         EnvSpec {
             num_envs: self.consts.cfg.num_envs,
