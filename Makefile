@@ -13,13 +13,15 @@ RUN_DIR ?= runs/main-$(STAMP)
 # the transport tests: 11.0.1's Python binding, and the robot's 0.10.2 from
 # Debian's packages under a C peer) into third_party/ (idempotent; see
 # scripts/setup-*.sh); and, as root, the system packages for rendering and
-# video (Mesa's EGL software GL, ffmpeg: scripts/setup-render.sh).
+# video (Mesa's EGL software GL, ffmpeg: scripts/setup-render.sh) and for
+# MPI training (Open MPI, libclang: scripts/setup-mpi.sh).
 setup:
 	./scripts/setup-mujoco.sh
 	./scripts/setup-fonts.sh
 	./scripts/setup-cyclonedds.sh
 	./scripts/setup-cyclonedds-c.sh
 	./scripts/setup-render.sh
+	./scripts/setup-mpi.sh
 
 build: setup
 	$(CARGO) build --release --locked
@@ -34,8 +36,19 @@ run: build
 	./target/release/randpol eval $(RUN_DIR)
 	./target/release/randpol report $(RUN_DIR) --out $(RUN_DIR)/report
 
+# The whole suite without the `mpi` feature (the build everyone gets),
+# then the MPI tests against the system's Open MPI with it (mpirun -np 2
+# and 3), where the machine has MPI.
+MPI_FEATURES := -p randpol -p randpol-mpi --features randpol/mpi,randpol-mpi/mpi
+
 test: setup
 	$(CARGO) test --release --locked --workspace
+	@if ./scripts/have-mpi.sh; then \
+		echo "$(CARGO) test --release --locked $(MPI_FEATURES) --test mpi --test collectives"; \
+		$(CARGO) test --release --locked $(MPI_FEATURES) --test mpi --test collectives; \
+	else \
+		echo "make test: skipping the MPI tests: missing $$(./scripts/have-mpi.sh --missing) (scripts/setup-mpi.sh installs them as root)"; \
+	fi
 
 bench: build
 	./target/release/randpol bench learn
@@ -43,3 +56,4 @@ bench: build
 lint:
 	$(CARGO) fmt --all --check
 	$(CARGO) clippy --release --workspace --all-targets -- -D warnings
+	if ./scripts/have-mpi.sh; then $(CARGO) clippy --release $(MPI_FEATURES) --all-targets -- -D warnings; fi

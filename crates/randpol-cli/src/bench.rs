@@ -88,6 +88,34 @@ pub enum BenchCommand {
         #[arg(long)]
         json: bool,
     },
+    /// Data parallelism: R ranks of one thread (under mpirun) against one
+    /// rank of R threads over the same envs, per preset; the communication
+    /// of an iteration; the projected iteration time of the paper's 4096
+    /// envs on 8, 64 and 512 cores over 1 and 10 Gb/s networks.
+    Scale {
+        #[arg(
+            long,
+            value_delimiter = ',',
+            default_value = "go2-rough-randpol-paper,go2-rough-ppo-paper"
+        )]
+        presets: Vec<String>,
+        #[arg(long, default_value_t = 2)]
+        ranks: usize,
+        /// Envs in all (each rank simulates its share).
+        #[arg(long, default_value_t = 256)]
+        envs: usize,
+        /// Iterations per layout; the first (warm-up) is dropped.
+        #[arg(long, default_value_t = 8)]
+        iterations: usize,
+        /// A config override for every run, e.g. --set task.joint_frictionloss=0.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        overrides: Vec<String>,
+        /// Parent folder of the measured runs.
+        #[arg(long, default_value = "runs/bench-scale")]
+        out: PathBuf,
+        #[arg(long)]
+        json: bool,
+    },
     /// Train seeds of a preset until each meets the walking criterion (or
     /// its runner.max_iterations ends) and report env steps, wall-clock
     /// and env steps/s to walking. Rerunning resumes and skips walked seeds.
@@ -256,7 +284,7 @@ fn bench_walk(
 }
 
 /// The CPU model `lscpu` would name (from /proc/cpuinfo), for timings.
-fn host_model() -> String {
+pub(crate) fn host_model() -> String {
     std::fs::read_to_string("/proc/cpuinfo")
         .ok()
         .and_then(|t| {
@@ -473,6 +501,15 @@ fn bench_render(
 
 pub fn run(cmd: BenchCommand) -> Result<i32> {
     match cmd {
+        BenchCommand::Scale {
+            presets,
+            ranks,
+            envs,
+            iterations,
+            overrides,
+            out,
+            json,
+        } => crate::bench_scale::run(&presets, ranks, envs, iterations, &overrides, &out, json),
         BenchCommand::Render {
             terrains,
             sizes,

@@ -3,6 +3,7 @@
 //! `main.rs` only parses the command line and calls into here.
 
 pub mod bench;
+pub mod bench_scale;
 pub mod config;
 pub mod console;
 pub mod eval;

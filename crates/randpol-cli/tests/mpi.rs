@@ -180,6 +180,26 @@ fn both_ranks_hold_bit_identical_parameters_optimizer_and_normalizers_after_ever
     );
     // Only rank 0 writes: one metrics file, no second run directory.
     assert_eq!(metrics.lines().count(), 7);
+    // What the communicator counted is what bench scale's volume model
+    // says, plus the episode-log gather (JSON, a few hundred bytes) and
+    // less the two agreements the training loop makes outside the iteration.
+    let cfg = common::config("pendulum-randpol", &["task.num_envs=32"]);
+    let v = randpol_core::algo::volume::communication_per_iteration(
+        &cfg.algorithm,
+        &cfg.model,
+        &cfg.task.spec(),
+    );
+    let m = randpol::metrics::Metrics::read(&dir.join("metrics.csv")).unwrap();
+    let counted = m.series("Perf/comm_bytes");
+    assert_eq!(counted.len(), 6);
+    for (it, bytes) in counted {
+        let extra = bytes - (v.bytes() as f64 - 16.0);
+        assert!(
+            (0.0..4096.0).contains(&extra),
+            "iteration {it}: {bytes} bytes counted, the model says {} (+ the log gather)",
+            v.bytes()
+        );
+    }
 }
 
 /// The single-process learning test's bar (learning.rs): the mean return of
@@ -205,10 +225,13 @@ fn a_two_rank_pendulum_run_learns_for_three_seeds() {
             .zip(&steps)
             .find(|((r, l), _)| l.1 >= 199.99 && r.1 > -400.0);
         let last = reward.last().map_or(f64::NAN, |r| r.1);
-        eprintln!("2 ranks, seed {seed}: reached {hit:?}, last mean {last:.1}");
-        let ((_, _), s) = hit.unwrap_or_else(|| {
+        let ((r, _), s) = hit.unwrap_or_else(|| {
             panic!("seed {seed}: the 2-rank run never beat -400 (last mean {last:.1})")
         });
+        eprintln!(
+            "2 ranks, seed {seed}: mean return {:.1} after {} env steps",
+            r.1, s.1
+        );
         assert!(s.1 <= 1_000_000.0, "seed {seed}: needed {} env steps", s.1);
     }
 }

@@ -74,58 +74,59 @@ impl EmpiricalNormalizer {
     }
 
     /// [`update`](Self::update) where the batch is the union of every
-    /// rank's `rows`: the batch mean from the summed column sums and counts,
-    /// then the spread about that mean from the summed squared deviations,
-    /// the same two passes a single process makes over the whole batch (so
-    /// the result differs from it only by the order of the additions). Every
-    /// rank ends with the same statistics.
+    /// rank's `rows`; every rank ends with the same statistics. With one
+    /// rank this is `update`'s two passes (batch mean, then the spread
+    /// about it); across ranks see [`update_all_across`].
     pub fn update_across(&mut self, x: &[f32], rows: usize, comm: &dyn Communicator) {
-        if self.until.is_some_and(|u| self.count >= u) {
+        if comm.size() > 1 {
+            let mut scratch = std::mem::take(&mut self.scratch);
+            update_all_across(&mut [(&mut *self, x)], rows, comm, &mut scratch);
+            scratch.clear();
+            self.scratch = scratch;
+            return;
+        }
+        if rows == 0 || self.until.is_some_and(|u| self.count >= u) {
             return;
         }
         let d = self.dim();
-        let (sums, batch_mean) = (&mut self.scratch, &mut self.batch_mean);
-        sums.clear();
-        sums.resize(d + 1, 0.0);
+        let n = rows as f64;
+        let batch_mean = &mut self.batch_mean;
+        let spread = &mut self.scratch;
+        batch_mean.clear();
+        spread.clear();
         for j in 0..d {
             let mut s = 0.0f64;
             for r in 0..rows {
                 s += x[r * d + j] as f64;
             }
-            sums[j] = s;
-        }
-        sums[d] = rows as f64;
-        comm.sum_f64(sums);
-        let n = sums[d];
-        if n == 0.0 {
-            sums.clear();
-            return;
-        }
-        batch_mean.clear();
-        for j in 0..d {
-            let mean_x = sums[j] / n;
+            let mean_x = s / n;
             let mut ss = 0.0f64;
             for r in 0..rows {
                 let e = x[r * d + j] as f64 - mean_x;
                 ss += e * e;
             }
             batch_mean.push(mean_x);
-            sums[j] = ss;
+            spread.push(ss / n);
         }
-        comm.sum_f64(&mut sums[..d]);
-        self.count += n as u64;
-        let rate = n / self.count as f64;
-        for j in 0..d {
-            let mean_x = batch_mean[j];
-            let var_x = sums[j] / n;
-            let delta = mean_x - self.mean[j];
+        let (mean, var) = (std::mem::take(batch_mean), std::mem::take(spread));
+        self.fold_batch(rows as u64, &mean, &var);
+        self.batch_mean = mean;
+        self.scratch = var;
+        self.batch_mean.clear();
+        self.scratch.clear();
+    }
+
+    /// Chan's parallel combine of a batch of `n` samples with per-column
+    /// mean `mean_x` and population variance `var_x` into the statistics.
+    fn fold_batch(&mut self, n: u64, mean_x: &[f64], var_x: &[f64]) {
+        self.count += n;
+        let rate = n as f64 / self.count as f64;
+        for j in 0..self.dim() {
+            let delta = mean_x[j] - self.mean[j];
             let new_mean = self.mean[j] + rate * delta;
-            self.var[j] += rate * (var_x - self.var[j] + delta * (mean_x - new_mean));
+            self.var[j] += rate * (var_x[j] - self.var[j] + delta * (mean_x[j] - new_mean));
             self.mean[j] = new_mean;
         }
-        // Emptied (capacity kept) so equal statistics compare equal.
-        sums.clear();
-        batch_mean.clear();
         self.cache = None;
     }
 
@@ -172,6 +173,80 @@ impl EmpiricalNormalizer {
                 }
             }
         }
+    }
+}
+
+/// Folds each normalizer's batch (`x`, `[rows, dim]` on this rank) into
+/// its statistics, the batch being the union of every rank's rows, with
+/// one reduction across ranks for all of them: the shifted sums
+/// `sum (x - m)` and `sum (x - m)^2` about each column's running mean `m`
+/// (the same on every rank), from which the batch's mean and variance
+/// follow exactly (the shift keeps the subtraction of the squared mean
+/// from cancelling digits). One call per step instead of two per
+/// normalizer matters when a message costs a network latency
+/// (docs/scaling.md). A normalizer past its `until` is left out (its count,
+/// shared by all ranks, says so on every rank). With one rank each gets
+/// its own two-pass [`update`](EmpiricalNormalizer::update).
+pub fn update_all_across(
+    items: &mut [(&mut EmpiricalNormalizer, &[f32])],
+    rows: usize,
+    comm: &dyn Communicator,
+    scratch: &mut Vec<f64>,
+) {
+    if comm.size() == 1 {
+        for (norm, x) in items.iter_mut() {
+            norm.update(x, rows);
+        }
+        return;
+    }
+    let active = |n: &EmpiricalNormalizer| !n.until.is_some_and(|u| n.count >= u);
+    scratch.clear();
+    for (norm, x) in items.iter() {
+        if !active(norm) {
+            continue;
+        }
+        let d = norm.dim();
+        let at = scratch.len();
+        scratch.resize(at + 2 * d, 0.0);
+        for j in 0..d {
+            let m = norm.mean[j];
+            let (mut s1, mut s2) = (0.0f64, 0.0f64);
+            for r in 0..rows {
+                let e = x[r * d + j] as f64 - m;
+                s1 += e;
+                s2 += e * e;
+            }
+            scratch[at + j] = s1;
+            scratch[at + d + j] = s2;
+        }
+    }
+    scratch.push(rows as f64);
+    comm.sum_f64(scratch);
+    let n = scratch[scratch.len() - 1];
+    if n == 0.0 {
+        return;
+    }
+    let mut at = 0;
+    for (norm, _) in items.iter_mut() {
+        if !active(norm) {
+            continue;
+        }
+        let d = norm.dim();
+        let mut mean_x = std::mem::take(&mut norm.batch_mean);
+        let mut var_x = std::mem::take(&mut norm.scratch);
+        mean_x.clear();
+        var_x.clear();
+        for j in 0..d {
+            let shift = scratch[at + j] / n;
+            mean_x.push(norm.mean[j] + shift);
+            var_x.push((scratch[at + d + j] / n - shift * shift).max(0.0));
+        }
+        norm.fold_batch(n as u64, &mean_x, &var_x);
+        mean_x.clear();
+        var_x.clear();
+        norm.batch_mean = mean_x;
+        norm.scratch = var_x;
+        at += 2 * d;
     }
 }
 

@@ -10,7 +10,7 @@ use crate::algo::{ActorCritic, OnPolicyAlgorithm, Ppo, UpdateStats};
 use crate::comm::{CommStats, Communicator, Fingerprint, rank_seed, single_process};
 use crate::config::{AlgorithmConfig, CriticObs, ModelConfig};
 use crate::env::{EpisodeExtras, StepTimings, VecEnv};
-use crate::normalizer::EmpiricalNormalizer;
+use crate::normalizer::{EmpiricalNormalizer, update_all_across};
 use crate::rng::env_seed;
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
@@ -236,6 +236,8 @@ pub struct OnPolicyRunner<A = Ppo> {
     pub total_steps: u64,
     critic_reads_policy_obs: bool,
     comm: Arc<dyn Communicator>,
+    /// The normalizers' reduction buffer (kept: a step allocates nothing).
+    norm_scratch: Vec<f64>,
     obs_n: Vec<f32>,
     critic_n: Vec<f32>,
     extras: EpisodeExtras,
@@ -333,6 +335,7 @@ impl<A: OnPolicyAlgorithm> OnPolicyRunner<A> {
             total_steps: 0,
             critic_reads_policy_obs,
             comm,
+            norm_scratch: Vec::new(),
             obs_n: vec![0.0; n * spec.obs_dim],
             critic_n: vec![0.0; n * critic_in_dim],
             extras: EpisodeExtras::default(),
@@ -351,25 +354,41 @@ impl<A: OnPolicyAlgorithm> OnPolicyRunner<A> {
     fn refresh_observations(&mut self, update_stats: bool) {
         let n = self.env.spec().num_envs;
         let buf = self.env.buffers();
-        match &mut self.obs_normalizer {
-            Some(norm) => {
-                if update_stats {
-                    norm.update_across(&buf.obs, n, self.comm.as_ref());
-                }
-                norm.normalize(&buf.obs, &mut self.obs_n);
+        if update_stats {
+            // Both normalizers' batches in one reduction across ranks.
+            let critic_own = !self.critic_reads_policy_obs;
+            let mut items: [Option<(&mut EmpiricalNormalizer, &[f32])>; 2] = [
+                self.obs_normalizer.as_mut().map(|m| (m, &buf.obs[..])),
+                self.critic_normalizer
+                    .as_mut()
+                    .filter(|_| critic_own)
+                    .map(|m| (m, &buf.critic_obs[..])),
+            ];
+            match &mut items {
+                [Some(a), Some(b)] => update_all_across(
+                    &mut [(&mut *a.0, a.1), (&mut *b.0, b.1)],
+                    n,
+                    self.comm.as_ref(),
+                    &mut self.norm_scratch,
+                ),
+                [Some(a), None] | [None, Some(a)] => update_all_across(
+                    &mut [(&mut *a.0, a.1)],
+                    n,
+                    self.comm.as_ref(),
+                    &mut self.norm_scratch,
+                ),
+                [None, None] => {}
             }
+        }
+        match &mut self.obs_normalizer {
+            Some(norm) => norm.normalize(&buf.obs, &mut self.obs_n),
             None => self.obs_n.copy_from_slice(&buf.obs),
         }
         if self.critic_reads_policy_obs {
             self.critic_n.copy_from_slice(&self.obs_n);
         } else {
             match &mut self.critic_normalizer {
-                Some(norm) => {
-                    if update_stats {
-                        norm.update_across(&buf.critic_obs, n, self.comm.as_ref());
-                    }
-                    norm.normalize(&buf.critic_obs, &mut self.critic_n);
-                }
+                Some(norm) => norm.normalize(&buf.critic_obs, &mut self.critic_n),
                 None => self.critic_n.copy_from_slice(&buf.critic_obs),
             }
         }

@@ -7,7 +7,7 @@
 use randpol_core::algo::ridge::{RidgeOptions, ridge_readout_across, ridge_readout_with};
 use randpol_core::comm::{Communicator, Fingerprint};
 use randpol_core::config::RidgeScale;
-use randpol_core::normalizer::{EmpiricalNormalizer, RewardNormalizer};
+use randpol_core::normalizer::{EmpiricalNormalizer, RewardNormalizer, update_all_across};
 use randpol_core::storage::RolloutStorage;
 
 /// A fixed, irregular data set: row `r`, column `j`.
@@ -139,6 +139,41 @@ fn main() {
         "normalizer merged over {size} ranks equals one process over the union (count {})",
         merged.count
     ));
+
+    // Two normalizers (the policy's and the critic's) in one reduction.
+    let (da, db) = (5, 9);
+    let (mut a, mut b) = (EmpiricalNormalizer::new(da), EmpiricalNormalizer::new(db));
+    let (mut a1, mut b1) = (EmpiricalNormalizer::new(da), EmpiricalNormalizer::new(db));
+    let mut scratch = Vec::new();
+    for batch in 0..4 {
+        let xa: Vec<f32> = (0..rows * size * da)
+            .map(|i| value(batch * 77 + i / da, i % da) + 3.0)
+            .collect();
+        let xb: Vec<f32> = (0..rows * size * db)
+            .map(|i| value(batch * 91 + i / db, 20 + i % db))
+            .collect();
+        let (pa, pb) = (
+            &xa[rank * rows * da..(rank + 1) * rows * da],
+            &xb[rank * rows * db..(rank + 1) * rows * db],
+        );
+        update_all_across(&mut [(&mut a, pa), (&mut b, pb)], rows, comm, &mut scratch);
+        a1.update(&xa, rows * size);
+        b1.update(&xb, rows * size);
+    }
+    for (m, one, name) in [(&a, &a1, "policy"), (&b, &b1, "critic")] {
+        for j in 0..m.dim() {
+            if !close(m.mean[j], one.mean[j])
+                || !close(m.var[j], one.var[j])
+                || m.count != one.count
+            {
+                fail(
+                    comm,
+                    format!("{name} normalizer column {j} in the shared reduction"),
+                );
+            }
+        }
+    }
+    say("two normalizers in one reduction equal one process over the union");
 
     // The reward normalizer pools the returns of every rank's envs.
     let envs = 8;

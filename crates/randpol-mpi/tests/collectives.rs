@@ -41,6 +41,7 @@ fn under_mpirun(np: usize) {
         "sums over",
         "gather, broadcast and scatter",
         "normalizer merged over",
+        "two normalizers in one reduction",
         "reward normalizer pooled",
         "advantages normalized",
         "ridge readout from pooled",

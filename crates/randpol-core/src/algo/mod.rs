@@ -10,6 +10,7 @@ pub mod ppo;
 pub mod randpol_model;
 pub mod ridge;
 pub mod update;
+pub mod volume;
 
 pub use model::{ActorCritic, build_model};
 pub use on_policy::OnPolicyAlgorithm;

@@ -35,20 +35,41 @@ pub fn feature_second_moment_across(
     matmul(&mut gram, phi, Op::T, phi, Op::N, f, s, f, false);
     let mut col_sums = vec![0.0f32; f];
     crate::nn::column_sums_into(phi, s, f, &mut col_sums);
-    // One buffer, one reduction: the Gram matrix, the column sums, the count.
-    let mut sums: Vec<f64> = gram.iter().chain(&col_sums).map(|&x| x as f64).collect();
+    let n = f + 1;
+    let mut a = faer::Mat::<f64>::zeros(n, n);
+    if comm.size() == 1 {
+        let inv_s = 1.0 / s.max(1) as f64;
+        for i in 0..f {
+            for j in 0..f {
+                a[(i, j)] = gram[i * f + j] as f64 * inv_s;
+            }
+            a[(i, f)] = col_sums[i] as f64 * inv_s;
+            a[(f, i)] = col_sums[i] as f64 * inv_s;
+        }
+        a[(f, f)] = 1.0;
+        return a;
+    }
+    // One reduction: the Gram matrix's upper triangle (it is symmetric, so
+    // half the bytes), the column sums, the row count.
+    let tri = f * (f + 1) / 2;
+    let mut sums = Vec::with_capacity(tri + f + 1);
+    for i in 0..f {
+        sums.extend(gram[i * f + i..(i + 1) * f].iter().map(|&x| x as f64));
+    }
+    sums.extend(col_sums.iter().map(|&x| x as f64));
     sums.push(s as f64);
     comm.sum_f64(&mut sums);
-    let total = sums[f * f + f];
-    let n = f + 1;
-    let inv_s = 1.0 / total.max(1.0);
-    let mut a = faer::Mat::<f64>::zeros(n, n);
+    let inv_s = 1.0 / sums[tri + f].max(1.0);
+    let mut k = 0;
     for i in 0..f {
-        for j in 0..f {
-            a[(i, j)] = sums[i * f + j] * inv_s;
+        for j in i..f {
+            let x = sums[k] * inv_s;
+            a[(i, j)] = x;
+            a[(j, i)] = x;
+            k += 1;
         }
-        a[(i, f)] = sums[f * f + i] * inv_s;
-        a[(f, i)] = sums[f * f + i] * inv_s;
+        a[(i, f)] = sums[tri + i] * inv_s;
+        a[(f, i)] = sums[tri + i] * inv_s;
     }
     a[(f, f)] = 1.0;
     a
