@@ -90,9 +90,11 @@ pub struct Projection {
     pub efficiency: f64,
 }
 
-/// Per-core rates from a measured run of one thread per rank: collection
-/// seconds per env step and learning seconds (communication excluded) per
-/// rollout sample, both taken to scale with the rank's share of the batch.
+/// Per-core rates from a measured run of one thread per rank: the seconds
+/// of collection and learning per rollout sample with the time inside
+/// collectives taken out (on one machine that is mostly waiting for the
+/// other rank), taken to scale with the rank's share of the batch; the
+/// cost model's communication is added on top.
 pub fn project(
     preset: &str,
     measured: &ScaleRow,
@@ -100,14 +102,14 @@ pub fn project(
     volume: &CommVolume,
 ) -> Vec<Projection> {
     let samples_measured = (measured.envs_per_rank * steps_per_env) as f64;
-    let collect_per_sample = measured.collection_s / samples_measured;
-    let learn_per_sample = (measured.learning_s - measured.comm_s).max(0.0) / samples_measured;
-    let one_core = (PAPER_ENVS * steps_per_env) as f64 * (collect_per_sample + learn_per_sample);
+    let per_sample =
+        (measured.collection_s + measured.learning_s - measured.comm_s).max(0.0) / samples_measured;
+    let one_core = (PAPER_ENVS * steps_per_env) as f64 * per_sample;
     let mut out = Vec::new();
     for net in &NETWORKS {
         for cores in PROJECTED_CORES {
             let samples = (PAPER_ENVS * steps_per_env) as f64 / cores as f64;
-            let compute_s = samples * (collect_per_sample + learn_per_sample);
+            let compute_s = samples * per_sample;
             let comm_s = iteration_comm_seconds(volume, cores, net);
             let iteration_s = compute_s + comm_s;
             out.push(Projection {
@@ -300,7 +302,7 @@ pub fn run(
     );
     println!();
     println!(
-        "| preset | layout | envs per rank | env steps/s | collection s/iter | learning s/iter | of which communication | communication KB/iter |"
+        "| preset | layout | envs per rank | env steps/s | collection s/iter | learning s/iter | in collectives s/iter | communication KB/iter |"
     );
     println!("|---|---|---|---|---|---|---|---|");
     for r in &measured {

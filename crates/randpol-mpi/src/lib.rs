@@ -19,8 +19,10 @@ mod world;
 pub use world::{MpiCommunicator, finalize, initialize};
 
 /// The launcher's rank and size when this process was started by `mpirun`
-/// (Open MPI, MPICH) or `srun` (Slurm's PMI), from the variables they set:
-/// `None` for a process started on its own.
+/// (Open MPI's variables, MPICH's PMI ones) or by `srun` under PMIx (whose
+/// rank comes with Slurm's task count), from the variables they set:
+/// `None` for a process started on its own. Slurm's own `SLURM_PROCID`
+/// alone does not count: a batch script's plain `randpol train` has it too.
 pub fn launched_by_mpi() -> Option<(usize, usize)> {
     let pair = |rank: &str, size: &str| {
         let r = std::env::var(rank).ok()?.parse().ok()?;
@@ -29,6 +31,5 @@ pub fn launched_by_mpi() -> Option<(usize, usize)> {
     };
     pair("OMPI_COMM_WORLD_RANK", "OMPI_COMM_WORLD_SIZE")
         .or_else(|| pair("PMI_RANK", "PMI_SIZE"))
-        .or_else(|| pair("PMIX_RANK", "PMI_SIZE"))
-        .or_else(|| pair("SLURM_PROCID", "SLURM_NTASKS"))
+        .or_else(|| pair("PMIX_RANK", "SLURM_NTASKS"))
 }
