@@ -241,7 +241,7 @@ pub fn run(
             "bench scale runs `mpirun -np {ranks} randpol train`, which needs a randpol built with `--features mpi` (Debian's libopenmpi-dev and libclang-dev; `make setup` installs them as root)"
         );
     }
-    if ranks < 2 || envs % ranks != 0 || iterations < 2 {
+    if ranks < 2 || !envs.is_multiple_of(ranks) || iterations < 2 {
         bail!(
             "bench scale needs --ranks >= 2 dividing --envs, and --iterations >= 2 (the first is dropped)"
         );

@@ -37,10 +37,8 @@ fn mpirun(np: usize, args: &[&str]) -> Command {
 }
 
 fn run(mut c: Command) -> Output {
-    let out = c
-        .output()
-        .expect("mpirun (Open MPI's openmpi-bin) must be installed");
-    out
+    c.output()
+        .expect("mpirun (Open MPI's openmpi-bin) must be installed")
 }
 
 fn text(o: &Output) -> String {

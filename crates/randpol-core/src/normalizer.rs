@@ -199,7 +199,7 @@ pub fn update_all_across(
         }
         return;
     }
-    let active = |n: &EmpiricalNormalizer| !n.until.is_some_and(|u| n.count >= u);
+    let active = |n: &EmpiricalNormalizer| n.until.is_none_or(|u| n.count < u);
     scratch.clear();
     for (norm, x) in items.iter() {
         if !active(norm) {

@@ -483,8 +483,10 @@ mod tests {
             scale: RidgeScale::Absolute,
             standardize: true,
         };
-        full.fit_critic_ridge(&st, &opts, 1.0).unwrap();
-        ema.fit_critic_ridge(&st, &opts, 0.25).unwrap();
+        full.fit_critic_ridge(&st, &opts, 1.0, &crate::comm::SingleProcess)
+            .unwrap();
+        ema.fit_critic_ridge(&st, &opts, 0.25, &crate::comm::SingleProcess)
+            .unwrap();
         let r = full.critic_range();
         let (f, e1) = (
             full.params()[r.clone()].to_vec(),
@@ -494,7 +496,8 @@ mod tests {
         for (a, b) in f.iter().zip(&e1) {
             assert!((0.25 * a - b).abs() < 1e-5 * (1.0 + a.abs()), "{a} {b}");
         }
-        ema.fit_critic_ridge(&st, &opts, 0.25).unwrap();
+        ema.fit_critic_ridge(&st, &opts, 0.25, &crate::comm::SingleProcess)
+            .unwrap();
         for (a, b) in f.iter().zip(&ema.params()[r]) {
             assert!((0.4375 * a - b).abs() < 1e-5 * (1.0 + a.abs()), "{a} {b}");
         }
