@@ -39,7 +39,9 @@ run: build
 # The whole suite without the `mpi` feature (the build everyone gets),
 # then the MPI tests against the system's Open MPI with it (mpirun -np 2
 # and 3), where the machine has MPI.
-MPI_FEATURES := -p randpol -p randpol-mpi --features randpol/mpi,randpol-mpi/mpi
+# --workspace, so the dependencies' features are those of the first
+# command's build and only the crates above randpol-mpi rebuild.
+MPI_FEATURES := --workspace --features randpol/mpi,randpol-mpi/mpi
 
 test: setup
 	$(CARGO) test --release --locked --workspace
