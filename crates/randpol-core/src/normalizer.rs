@@ -25,12 +25,11 @@ pub struct EmpiricalNormalizer {
     /// Cached `1 / (std + eps)` and mean in f32 for the hot path.
     #[serde(skip)]
     cache: Option<(Vec<f32>, Vec<f32>)>,
-    /// Column sums, then squared deviations, and the batch count: one
-    /// buffer, so a batch costs two reductions across ranks.
+    /// The reduction buffer of [`update_across`](Self::update_across) over
+    /// several ranks, kept so a step allocates nothing; emptied after each
+    /// use, so equal statistics compare equal.
     #[serde(skip)]
-    scratch: Vec<f64>,
-    #[serde(skip)]
-    batch_mean: Vec<f64>,
+    reduce: Vec<f64>,
 }
 
 impl EmpiricalNormalizer {
@@ -44,8 +43,7 @@ impl EmpiricalNormalizer {
             style: ObsNormalizerStyle::RslRl,
             clip: None,
             cache: None,
-            scratch: Vec::new(),
-            batch_mean: Vec::new(),
+            reduce: Vec::new(),
         }
     }
 
@@ -79,22 +77,18 @@ impl EmpiricalNormalizer {
     /// about it); across ranks see [`update_all_across`].
     pub fn update_across(&mut self, x: &[f32], rows: usize, comm: &dyn Communicator) {
         if comm.size() > 1 {
-            let mut scratch = std::mem::take(&mut self.scratch);
-            update_all_across(&mut [(&mut *self, x)], rows, comm, &mut scratch);
-            scratch.clear();
-            self.scratch = scratch;
+            let mut sums = std::mem::take(&mut self.reduce);
+            update_all_across(&mut [(&mut *self, x)], rows, comm, &mut sums);
+            sums.clear();
+            self.reduce = sums;
             return;
         }
-        if rows == 0 || self.until.is_some_and(|u| self.count >= u) {
+        if rows == 0 || !self.updating() {
             return;
         }
         let d = self.dim();
         let n = rows as f64;
-        let batch_mean = &mut self.batch_mean;
-        let spread = &mut self.scratch;
-        batch_mean.clear();
-        spread.clear();
-        for j in 0..d {
+        self.fold_batch(rows as u64, |j, _| {
             let mut s = 0.0f64;
             for r in 0..rows {
                 s += x[r * d + j] as f64;
@@ -105,26 +99,26 @@ impl EmpiricalNormalizer {
                 let e = x[r * d + j] as f64 - mean_x;
                 ss += e * e;
             }
-            batch_mean.push(mean_x);
-            spread.push(ss / n);
-        }
-        let (mean, var) = (std::mem::take(batch_mean), std::mem::take(spread));
-        self.fold_batch(rows as u64, &mean, &var);
-        self.batch_mean = mean;
-        self.scratch = var;
-        self.batch_mean.clear();
-        self.scratch.clear();
+            (mean_x, ss / n)
+        });
     }
 
-    /// Chan's parallel combine of a batch of `n` samples with per-column
-    /// mean `mean_x` and population variance `var_x` into the statistics.
-    fn fold_batch(&mut self, n: u64, mean_x: &[f64], var_x: &[f64]) {
+    /// Whether batches still update the statistics (`count` below `until`).
+    fn updating(&self) -> bool {
+        self.until.is_none_or(|u| self.count < u)
+    }
+
+    /// Chan's parallel combine of a batch of `n` samples into the
+    /// statistics; `column(j, m)` gives column `j`'s batch mean and
+    /// population variance, `m` being its running mean before the batch.
+    fn fold_batch(&mut self, n: u64, mut column: impl FnMut(usize, f64) -> (f64, f64)) {
         self.count += n;
         let rate = n as f64 / self.count as f64;
         for j in 0..self.dim() {
-            let delta = mean_x[j] - self.mean[j];
+            let (mean_x, var_x) = column(j, self.mean[j]);
+            let delta = mean_x - self.mean[j];
             let new_mean = self.mean[j] + rate * delta;
-            self.var[j] += rate * (var_x[j] - self.var[j] + delta * (mean_x[j] - new_mean));
+            self.var[j] += rate * (var_x - self.var[j] + delta * (mean_x - new_mean));
             self.mean[j] = new_mean;
         }
         self.cache = None;
@@ -199,10 +193,9 @@ pub fn update_all_across(
         }
         return;
     }
-    let active = |n: &EmpiricalNormalizer| n.until.is_none_or(|u| n.count < u);
     scratch.clear();
     for (norm, x) in items.iter() {
-        if !active(norm) {
+        if !norm.updating() {
             continue;
         }
         let d = norm.dim();
@@ -228,24 +221,17 @@ pub fn update_all_across(
     }
     let mut at = 0;
     for (norm, _) in items.iter_mut() {
-        if !active(norm) {
+        if !norm.updating() {
             continue;
         }
         let d = norm.dim();
-        let mut mean_x = std::mem::take(&mut norm.batch_mean);
-        let mut var_x = std::mem::take(&mut norm.scratch);
-        mean_x.clear();
-        var_x.clear();
-        for j in 0..d {
+        norm.fold_batch(n as u64, |j, m| {
             let shift = scratch[at + j] / n;
-            mean_x.push(norm.mean[j] + shift);
-            var_x.push((scratch[at + d + j] / n - shift * shift).max(0.0));
-        }
-        norm.fold_batch(n as u64, &mean_x, &var_x);
-        mean_x.clear();
-        var_x.clear();
-        norm.batch_mean = mean_x;
-        norm.scratch = var_x;
+            (
+                m + shift,
+                (scratch[at + d + j] / n - shift * shift).max(0.0),
+            )
+        });
         at += 2 * d;
     }
 }

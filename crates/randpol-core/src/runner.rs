@@ -355,29 +355,18 @@ impl<A: OnPolicyAlgorithm> OnPolicyRunner<A> {
         let n = self.env.spec().num_envs;
         let buf = self.env.buffers();
         if update_stats {
-            // Both normalizers' batches in one reduction across ranks.
-            let critic_own = !self.critic_reads_policy_obs;
-            let mut items: [Option<(&mut EmpiricalNormalizer, &[f32])>; 2] = [
-                self.obs_normalizer.as_mut().map(|m| (m, &buf.obs[..])),
-                self.critic_normalizer
-                    .as_mut()
-                    .filter(|_| critic_own)
-                    .map(|m| (m, &buf.critic_obs[..])),
-            ];
-            match &mut items {
-                [Some(a), Some(b)] => update_all_across(
-                    &mut [(&mut *a.0, a.1), (&mut *b.0, b.1)],
-                    n,
-                    self.comm.as_ref(),
-                    &mut self.norm_scratch,
-                ),
-                [Some(a), None] | [None, Some(a)] => update_all_across(
-                    &mut [(&mut *a.0, a.1)],
-                    n,
-                    self.comm.as_ref(),
-                    &mut self.norm_scratch,
-                ),
-                [None, None] => {}
+            // Both normalizers' batches in one reduction across ranks (the
+            // critic has its own only when it reads the privileged obs).
+            let (comm, scratch) = (self.comm.as_ref(), &mut self.norm_scratch);
+            let obs = self.obs_normalizer.as_mut().map(|m| (m, &buf.obs[..]));
+            let critic = self
+                .critic_normalizer
+                .as_mut()
+                .map(|m| (m, &buf.critic_obs[..]));
+            match (obs, critic) {
+                (Some(a), Some(b)) => update_all_across(&mut [a, b], n, comm, scratch),
+                (Some(a), None) | (None, Some(a)) => update_all_across(&mut [a], n, comm, scratch),
+                (None, None) => {}
             }
         }
         match &mut self.obs_normalizer {
