@@ -84,6 +84,26 @@ impl MpiCommunicator {
     }
 }
 
+/// A sum over ranks with the same bits on every rank: a reduction into
+/// rank 0's `scratch`, then a broadcast of rank 0's result.
+fn reduce_and_broadcast<T: Equivalence + Copy + Default>(
+    world: &SimpleCommunicator,
+    root: bool,
+    buf: &mut [T],
+    scratch: &mut Vec<T>,
+) {
+    let root_process = world.process_at_rank(0);
+    if root {
+        scratch.clear();
+        scratch.resize(buf.len(), T::default());
+        root_process.reduce_into_root(&buf[..], &mut scratch[..], SystemOperation::sum());
+        buf.copy_from_slice(scratch);
+    } else {
+        root_process.reduce_into(&buf[..], SystemOperation::sum());
+    }
+    root_process.broadcast_into(buf);
+}
+
 impl Collectives for MpiCommunicator {
     fn rank(&self) -> usize {
         self.rank
@@ -96,40 +116,14 @@ impl Collectives for MpiCommunicator {
     fn sum_f64(&self, buf: &mut [f64]) {
         let root = self.rank == 0;
         self.with(buf.len() * 8, |inner| {
-            let root_process = inner.world.process_at_rank(0);
-            if root {
-                inner.scratch_f64.clear();
-                inner.scratch_f64.resize(buf.len(), 0.0);
-                root_process.reduce_into_root(
-                    &buf[..],
-                    &mut inner.scratch_f64[..],
-                    SystemOperation::sum(),
-                );
-                buf.copy_from_slice(&inner.scratch_f64);
-            } else {
-                root_process.reduce_into(&buf[..], SystemOperation::sum());
-            }
-            root_process.broadcast_into(buf);
+            reduce_and_broadcast(&inner.world, root, buf, &mut inner.scratch_f64)
         })
     }
 
     fn sum_f32(&self, buf: &mut [f32]) {
         let root = self.rank == 0;
         self.with(buf.len() * 4, |inner| {
-            let root_process = inner.world.process_at_rank(0);
-            if root {
-                inner.scratch_f32.clear();
-                inner.scratch_f32.resize(buf.len(), 0.0);
-                root_process.reduce_into_root(
-                    &buf[..],
-                    &mut inner.scratch_f32[..],
-                    SystemOperation::sum(),
-                );
-                buf.copy_from_slice(&inner.scratch_f32);
-            } else {
-                root_process.reduce_into(&buf[..], SystemOperation::sum());
-            }
-            root_process.broadcast_into(buf);
+            reduce_and_broadcast(&inner.world, root, buf, &mut inner.scratch_f32)
         })
     }
 
