@@ -251,29 +251,22 @@ pub fn run(
     let mut projections = Vec::new();
     for preset in presets {
         let cfg = TrainConfig::load(Some(preset), None, overrides)?;
-        let one = measure(
-            preset,
-            &cfg,
-            envs,
-            1,
-            ranks,
-            iterations,
-            overrides,
-            &out.join(format!("{preset}-1x{ranks}")),
-        )?;
-        let many = measure(
-            preset,
-            &cfg,
-            envs,
-            ranks,
-            1,
-            iterations,
-            overrides,
-            &out.join(format!("{preset}-{ranks}x1")),
-        )?;
+        // One rank of R threads, then R ranks of one thread.
+        let mut pair = Vec::with_capacity(2);
+        for (r, t) in [(1, ranks), (ranks, 1)] {
+            let dir = out.join(format!("{preset}-{r}x{t}"));
+            pair.push(measure(
+                preset, &cfg, envs, r, t, iterations, overrides, &dir,
+            )?);
+        }
         let spec = cfg.task.spec();
         let v = communication_per_iteration(&cfg.algorithm, &cfg.model, &spec);
-        projections.extend(project(preset, &many, cfg.algorithm.num_steps_per_env, &v));
+        projections.extend(project(
+            preset,
+            &pair[1],
+            cfg.algorithm.num_steps_per_env,
+            &v,
+        ));
         volumes.push(VolumeRow {
             preset: preset.clone(),
             trainable: cfg.model_size().trainable,
@@ -282,8 +275,7 @@ pub fn run(
             bytes: v.bytes(),
             largest_call_bytes: v.largest(),
         });
-        measured.push(one);
-        measured.push(many);
+        measured.extend(pair);
     }
     if json {
         let j = serde_json::json!({

@@ -597,13 +597,12 @@ fn resume_single<A: OnPolicyAlgorithm>(
 ) -> Result<()> {
     for (it, path) in list_checkpoints(run_dir) {
         match checkpoint::load(&path, runner) {
-            Ok(()) => {
+            Ok(old_ranks) => {
                 println!(
                     "resuming {} from iteration {it} ({})",
                     run_dir.display(),
                     path.display()
                 );
-                let old_ranks = checkpoint::ranks_of(&path)?;
                 if old_ranks > 1 {
                     println!("{}", rank_change_note(old_ranks, 1));
                 }
@@ -659,7 +658,7 @@ fn resume_ranks<A: OnPolicyAlgorithm>(
 ) -> Result<()> {
     let comm = runner.communicator().clone();
     let size = comm.size();
-    // (bytes, whether it is the rank's own) per rank, on rank 0.
+    // The bytes each rank resumes from, on rank 0.
     let mut parts: Vec<Vec<u8>> = Vec::new();
     let mut header = Vec::new();
     if comm.rank() == 0 {
@@ -703,7 +702,7 @@ fn resume_ranks<A: OnPolicyAlgorithm>(
     checkpoint::load_bytes(&label, &mine, runner)
         .map_err(|e| anyhow::anyhow!("rank {rank}: {e}"))?;
     if rank >= old_ranks {
-        runner.fork_rank_state().map_err(anyhow::Error::msg)?;
+        runner.fork_rank_state();
     }
     Ok(())
 }
@@ -711,16 +710,15 @@ fn resume_ranks<A: OnPolicyAlgorithm>(
 /// The bytes each of `size` ranks resumes from, for the checkpoint `main`
 /// (each one checked to read back whole), and the ranks that wrote it.
 fn read_rank_parts(main: &Path, size: usize) -> Result<(usize, Vec<Vec<u8>>)> {
-    checkpoint::verify(main)?;
-    let old_ranks = checkpoint::ranks_of(main)?;
-    let main_bytes =
-        std::fs::read(main).with_context(|| format!("cannot read {}", main.display()))?;
+    let main_bytes = checkpoint::read(main)?;
+    let old_ranks = checkpoint::verify_bytes(main, &main_bytes)?;
     let mut parts = vec![main_bytes.clone()];
     for rank in 1..size {
         if rank < old_ranks {
             let p = rank_checkpoint_path(main, rank);
-            checkpoint::verify(&p)?;
-            parts.push(std::fs::read(&p).with_context(|| format!("cannot read {}", p.display()))?);
+            let bytes = checkpoint::read(&p)?;
+            checkpoint::verify_bytes(&p, &bytes)?;
+            parts.push(bytes);
         } else {
             parts.push(main_bytes.clone());
         }

@@ -302,12 +302,9 @@ pub fn to_bytes<A: OnPolicyAlgorithm>(
         .map_err(|e| err(path, format!("cannot serialize: {e}")))
 }
 
-/// The number of ranks of the run that wrote the checkpoint (1 for a run of one).
-pub fn ranks_of(path: &Path) -> Result<usize, CheckpointError> {
-    let bytes = std::fs::read(path).map_err(|e| err(path, format!("cannot read: {e}")))?;
-    let (m, _) = parse(path, &bytes)?;
-    let (_, state) = open(path, &bytes, &m)?;
-    Ok(state.ranks.unwrap_or(1))
+/// A checkpoint file's bytes, for [`verify_bytes`] and [`load_bytes`].
+pub fn read(path: &Path) -> Result<Vec<u8>, CheckpointError> {
+    std::fs::read(path).map_err(|e| err(path, format!("cannot read: {e}")))
 }
 
 fn parse(path: &Path, bytes: &[u8]) -> Result<(HashMap<String, String>, usize), CheckpointError> {
@@ -336,7 +333,7 @@ fn parse(path: &Path, bytes: &[u8]) -> Result<(HashMap<String, String>, usize), 
 
 /// The resolved config stored in a checkpoint, to rebuild its runner.
 pub fn read_config(path: &Path) -> Result<String, CheckpointError> {
-    let bytes = std::fs::read(path).map_err(|e| err(path, format!("cannot read: {e}")))?;
+    let bytes = read(path)?;
     let (m, _) = parse(path, &bytes)?;
     m.get("config")
         .cloned()
@@ -347,9 +344,15 @@ pub fn read_config(path: &Path) -> Result<String, CheckpointError> {
 /// bounds, the state JSON and the runner's entries in it; the algorithm's
 /// entries are checked when [`load`] reads them).
 pub fn verify(path: &Path) -> Result<(), CheckpointError> {
-    let bytes = std::fs::read(path).map_err(|e| err(path, format!("cannot read: {e}")))?;
-    let (m, _) = parse(path, &bytes)?;
-    open(path, &bytes, &m).map(|_| ())
+    verify_bytes(path, &read(path)?).map(|_| ())
+}
+
+/// [`verify`] of a checkpoint file's bytes (`path` names it in messages);
+/// returns the number of ranks of the run that wrote it (1 for a run of one).
+pub fn verify_bytes(path: &Path, bytes: &[u8]) -> Result<usize, CheckpointError> {
+    let (m, _) = parse(path, bytes)?;
+    let (_, state) = open(path, bytes, &m)?;
+    Ok(state.ranks.unwrap_or(1))
 }
 
 /// The tensors, the run state's text and the runner's entries of a
@@ -469,13 +472,13 @@ fn read_f64(
 /// Restores a runner built from the same config. Everything is read and
 /// checked (the algorithm's part first, then the runner's, then the env
 /// restores itself all-or-nothing) before anything is applied, so a refused
-/// file leaves the runner as it was.
+/// file leaves the runner as it was. Returns the number of ranks of the
+/// run that wrote it (1 for a run of one).
 pub fn load<A: OnPolicyAlgorithm>(
     path: &Path,
     runner: &mut OnPolicyRunner<A>,
-) -> Result<(), CheckpointError> {
-    let bytes = std::fs::read(path).map_err(|e| err(path, format!("cannot read: {e}")))?;
-    load_bytes(path, &bytes, runner)
+) -> Result<usize, CheckpointError> {
+    load_bytes(path, &read(path)?, runner)
 }
 
 /// [`load`] from a checkpoint file's bytes (`path` names it in messages):
@@ -484,7 +487,7 @@ pub fn load_bytes<A: OnPolicyAlgorithm>(
     path: &Path,
     bytes: &[u8],
     runner: &mut OnPolicyRunner<A>,
-) -> Result<(), CheckpointError> {
+) -> Result<usize, CheckpointError> {
     let (m, _) = parse(path, bytes)?;
     let (ckpt, state) = open(path, bytes, &m)?;
     let restored = runner.algo.read_checkpoint(&ckpt)?;
@@ -530,8 +533,9 @@ pub fn load_bytes<A: OnPolicyAlgorithm>(
     runner.total_steps = state.total_steps;
     runner.critic_normalizer = norms.pop().unwrap();
     runner.obs_normalizer = norms.pop().unwrap();
+    let ranks = state.ranks.unwrap_or(1);
     runner.restore_observations();
-    Ok(())
+    Ok(ranks)
 }
 
 /// A trained policy for inference: the actor's deterministic action (the
@@ -604,7 +608,7 @@ pub fn load_policy(
     action_dim: usize,
     batch: usize,
 ) -> Result<InferencePolicy, CheckpointError> {
-    let bytes = std::fs::read(path).map_err(|e| err(path, format!("cannot read: {e}")))?;
+    let bytes = read(path)?;
     let (m, _) = parse(path, &bytes)?;
     let (ckpt, state) = open(path, &bytes, &m)?;
     let st = &ckpt.tensors;

@@ -428,12 +428,11 @@ impl<A: OnPolicyAlgorithm> OnPolicyRunner<A> {
     /// no earlier stream); the copies part within a few steps. Everything
     /// shared (model, optimizer, normalizers, counters, curricula) stays as
     /// loaded.
-    pub fn fork_rank_state(&mut self) -> Result<(), String> {
+    pub fn fork_rank_state(&mut self) {
         let rank = self.comm.rank();
         let seed = rank_seed(self.runner_cfg.seed ^ ((self.iteration as u64) << 32), rank);
         self.env.reseed(env_seed(seed));
         self.algo.reseed(seed);
-        Ok(())
     }
 
     /// Checks that every rank holds what rank 0 holds (see
