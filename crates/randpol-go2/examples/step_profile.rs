@@ -12,7 +12,12 @@
 //! cargo run --release -p randpol-go2 --example step_profile -- 'frictionloss="0.2"=>frictionloss="0"'
 //! ```
 //! Each argument is one variant: `OLD=>NEW` replaces every `OLD` in the
-//! MJCF text (several edits joined by `;;`).
+//! MJCF text (several edits joined by `;;`), or `terrain` for the shipped
+//! model on the rough task's heightfield, trotting on its first flat, rough
+//! and slope tiles of level 0 (the heightfield's prisms against the plane);
+//! `terrain-uncull` the same without the heightfield pair filter
+//! (`randpol_go2::env::set_hfield_culling`), `terrain-feet` with only the
+//! feet colliding (what the filter could at most save in the narrow phase).
 
 use std::sync::OnceLock;
 use std::time::Instant;
@@ -49,9 +54,53 @@ const STAGES: [(mjtTimer, &str); 12] = [
 
 fn profile(label: &str, xml: &str) {
     let go2 = Go2Model::from_xml_str(xml).unwrap_or_else(|e| panic!("{label}: {e}"));
+    profile_model(label, &go2, [0.0; 3]);
+}
+
+/// The shipped model on the rough task's terrain, one profile per tile kind
+/// at level 0 (the robot starts over that tile's spawn point).
+fn profile_terrain(mode: &str) {
+    let cfg = randpol_terrain::TerrainConfig::default();
+    let map = randpol_terrain::TerrainMap::generate(&cfg).expect("terrain");
+    let mut go2 = randpol_go2::env::terrain_model(&map).expect("terrain model");
+    // terrain_model installs the filter; `terrain-uncull` times without it.
+    randpol_go2::env::set_hfield_culling(mode != "terrain-uncull");
+    let feet_only = mode == "terrain-feet";
+    if feet_only {
+        let feet = go2.ids.foot_geoms;
+        let m = &mut go2.model;
+        for g in 0..m.geom_conaffinity().len() {
+            if !feet.contains(&g) {
+                m.geom_conaffinity_mut()[g] = 0;
+            }
+        }
+    }
+    let mut seen = Vec::new();
+    for tile in map.tiles().iter().filter(|t| t.row == 0) {
+        let kind = format!("{:?}", tile.kind);
+        if seen.contains(&kind) {
+            continue;
+        }
+        seen.push(kind.clone());
+        profile_model(
+            &format!(
+                "{mode}, {kind} tile (level 0, parameter {:.3})",
+                tile.parameter
+            ),
+            &go2,
+            tile.origin,
+        );
+    }
+}
+
+fn profile_model(label: &str, go2: &Go2Model, origin: [f64; 3]) {
     let (m, ids) = (&go2.model, &go2.ids);
     let mut d = MjData::new(m);
     d.reset_keyframe(ids.home_key).unwrap();
+    let a = ids.root_qpos_adr;
+    for (q, o) in d.qpos_mut()[a..a + 3].iter_mut().zip(origin) {
+        *q += o;
+    }
     for _ in 0..200 {
         pd_step(&mut d, ids, &DEFAULT_POSE);
     }
@@ -93,6 +142,10 @@ fn main() {
     }
     profile("shipped (assets/go2.xml)", GO2_XML);
     for arg in std::env::args().skip(1) {
+        if arg.starts_with("terrain") {
+            profile_terrain(&arg);
+            continue;
+        }
         profile(&arg, &with_edits(&arg));
     }
 }

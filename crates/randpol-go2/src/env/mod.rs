@@ -95,6 +95,7 @@ use crate::{Go2Ids, Go2Model, NUM_JOINTS, NUM_LEGS};
 mod actuator;
 mod commands;
 mod contacts;
+mod hfield_cull;
 mod logs;
 mod observations;
 mod randomization;
@@ -106,6 +107,7 @@ mod terrain;
 pub use actuator::{PdActuator, torque_speed_limit};
 pub use commands::{CommandRanges, forward_yaw_promotion, widen};
 pub use contacts::{CONTACT_FORCE_THRESHOLD, CONTACT_HISTORY};
+pub use hfield_cull::{cull_hfield_pairs, hfield_culling, set_hfield_culling};
 pub use logs::EpisodeSummary;
 pub use observations::{
     ANG_VEL_SCALE, CRITIC_ANG_VEL, CRITIC_COMMAND, CRITIC_GRAVITY, CRITIC_JOINT_POS,

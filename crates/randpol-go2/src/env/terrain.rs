@@ -36,6 +36,8 @@ pub fn hfield_model(hf: &randpol_terrain::MujocoHfield) -> Result<Go2Model, Stri
     let adr = usize::try_from(go2.model.hfield_adr()[0]).map_err(|e| e.to_string())?;
     let dst = &mut go2.model.hfield_data_mut()[adr..adr + hf.data.len()];
     dst.copy_from_slice(&hf.data);
+    // The same contacts, without the narrow phase of geoms in the air.
+    super::set_hfield_culling(true);
     Ok(go2)
 }
 
