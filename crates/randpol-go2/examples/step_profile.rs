@@ -65,6 +65,8 @@ fn profile_terrain(mode: &str) {
     let mut go2 = randpol_go2::env::terrain_model(&map).expect("terrain model");
     // terrain_model installs the filter; `terrain-uncull` times without it.
     randpol_go2::env::set_hfield_culling(mode != "terrain-uncull");
+    // `terrain-prisms`: MuJoCo's own sphere-heightfield collider.
+    randpol_go2::env::set_hfield_sphere_contacts(mode != "terrain-prisms");
     let feet_only = mode == "terrain-feet";
     if feet_only {
         let feet = go2.ids.foot_geoms;

@@ -96,6 +96,7 @@ mod actuator;
 mod commands;
 mod contacts;
 mod hfield_cull;
+mod hfield_sphere;
 mod logs;
 mod observations;
 mod randomization;
@@ -108,6 +109,7 @@ pub use actuator::{PdActuator, torque_speed_limit};
 pub use commands::{CommandRanges, forward_yaw_promotion, widen};
 pub use contacts::{CONTACT_FORCE_THRESHOLD, CONTACT_HISTORY};
 pub use hfield_cull::{cull_hfield_pairs, hfield_culling, set_hfield_culling};
+pub use hfield_sphere::{hfield_sphere, hfield_sphere_contacts, set_hfield_sphere_contacts};
 pub use logs::EpisodeSummary;
 pub use observations::{
     ANG_VEL_SCALE, CRITIC_ANG_VEL, CRITIC_COMMAND, CRITIC_GRAVITY, CRITIC_JOINT_POS,

@@ -36,8 +36,10 @@ pub fn hfield_model(hf: &randpol_terrain::MujocoHfield) -> Result<Go2Model, Stri
     let adr = usize::try_from(go2.model.hfield_adr()[0]).map_err(|e| e.to_string())?;
     let dst = &mut go2.model.hfield_data_mut()[adr..adr + hf.data.len()];
     dst.copy_from_slice(&hf.data);
-    // The same contacts, without the narrow phase of geoms in the air.
+    // The same contacts, without the narrow phase of geoms in the air; and
+    // the feet's contacts with the surface itself, not its prisms.
     super::set_hfield_culling(true);
+    super::set_hfield_sphere_contacts(true);
     Ok(go2)
 }
 
