@@ -110,7 +110,7 @@ impl Floor {
             actuator,
             decimation: cfg.decimation,
             // The env's own split of the batch.
-            min_len: (cfg.num_envs / (4 * threads)).max(1),
+            min_len: crate::env::chunk_envs(cfg.num_envs, threads),
         })
     }
 
@@ -132,6 +132,7 @@ impl Floor {
                     .par_iter_mut()
                     .enumerate()
                     .with_min_len(self.min_len)
+                    .with_max_len(self.min_len)
                     .map(|(i, d)| {
                         let target = target(step, i);
                         let mut l = Load::default();

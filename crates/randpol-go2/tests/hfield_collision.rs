@@ -12,7 +12,12 @@ use randpol_go2::env::{
     ACTION_DIM, cull_hfield_pairs, hfield_culling, hfield_sphere_contacts, set_hfield_culling,
 };
 
+use randpol_go2::mujoco_rs::mujoco_c::mjPreContact;
+use randpol_go2::mujoco_rs::prelude::*;
 use randpol_terrain::{TerrainConfig, TerrainProportions};
+
+/// The tests here switch process-wide MuJoCo hooks: one at a time.
+static HOOKS: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
 fn rough(num_envs: usize) -> Go2TaskConfig {
     Go2TaskConfig {
@@ -57,6 +62,7 @@ fn trajectory(cull: bool, steps: usize) -> Vec<f64> {
 
 #[test]
 fn the_hfield_filter_changes_no_state() {
+    let _one_at_a_time = HOOKS.lock().unwrap_or_else(|e| e.into_inner());
     let without = trajectory(false, 150);
     let with = trajectory(true, 150);
     assert_eq!(without.len(), with.len());
@@ -126,6 +132,7 @@ fn stand(variant: TaskVariant, envs: usize) -> Vec<(f64, Vec<f64>, usize, f64)> 
 
 #[test]
 fn a_flat_heightfield_holds_the_robot_as_the_plane_does() {
+    let _one_at_a_time = HOOKS.lock().unwrap_or_else(|e| e.into_inner());
     let envs = 8;
     let plane = stand(TaskVariant::Flat, envs);
     let hfield = stand(TaskVariant::Rough, envs);
@@ -154,4 +161,86 @@ fn a_flat_heightfield_holds_the_robot_as_the_plane_does() {
             );
         }
     }
+}
+
+/// A sphere at 300 spots over a random 9 x 9 heightfield (0.1 m cells, up
+/// to 4 cm of relief), 1.5 mm into the surface beneath its centre: the
+/// deepest contact of MuJoCo's prism collider and of ours agree. On a
+/// non-planar cell they would not if the two split it along different
+/// diagonals.
+#[test]
+fn the_deepest_contact_matches_mujocos_prisms() {
+    let _one_at_a_time = HOOKS.lock().unwrap_or_else(|e| e.into_inner());
+    let mut heights = String::new();
+    let mut state = 12345u64;
+    for _ in 0..81 {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        heights.push_str(&format!("{} ", (state >> 40) as f64 / (1u64 << 24) as f64));
+    }
+    let xml = format!(
+        r#"<mujoco><asset><hfield name="h" nrow="9" ncol="9" size="0.4 0.4 0.04 0.1" elevation="{heights}"/></asset>
+        <worldbody><geom name="ground" type="hfield" hfield="h"/>
+        <body name="ball" pos="0 0 0.2"><freejoint/><geom name="foot" type="sphere" size="0.022"/></body>
+        </worldbody></mujoco>"#
+    );
+    let model = MjModel::from_xml_string(&xml).unwrap();
+    let mut data = MjData::new(&model);
+    let (hf, ball) = (0, 1);
+    let ours = randpol_go2::env::hfield_sphere;
+    let theirs = randpol_go2::env::mujoco_hfield_sphere().expect("MuJoCo has the collider");
+    let blank = || mjPreContact {
+        dist: 0.0,
+        pos: [0.0; 3],
+        normal: [0.0; 3],
+        tangent: [0.0; 3],
+    };
+    let (mut a, mut b) = (vec![blank(); 50], vec![blank(); 50]);
+    let sample = |r: usize, c: usize| model.hfield_data()[r * 9 + c] as f64 * 0.04;
+    let mut compared = 0;
+    for k in 0..300 {
+        // Spots over the inner cells, the surface height by MuJoCo's split
+        // (from (r, c) to (r + 1, c + 1)) under each.
+        let (x, y) = (
+            -0.25 + 0.5 * ((k * 37) % 300) as f64 / 300.0,
+            -0.25 + 0.5 * ((k * 91) % 300) as f64 / 300.0,
+        );
+        let (u, v) = ((x + 0.4) / 0.1, (y + 0.4) / 0.1);
+        let (c, r) = (u.floor() as usize, v.floor() as usize);
+        let (u, v) = (u - c as f64, v - r as f64);
+        let (h00, h10, h01, h11) = (
+            sample(r, c),
+            sample(r + 1, c),
+            sample(r, c + 1),
+            sample(r + 1, c + 1),
+        );
+        let h = if v >= u {
+            h00 + u * (h11 - h10) + v * (h10 - h00)
+        } else {
+            h00 + u * (h01 - h00) + v * (h11 - h01)
+        };
+        // Straight above the surface point: the penetration along the
+        // normal is smaller than 1.5 mm on a slope, but both measure it.
+        data.qpos_mut()[..3].copy_from_slice(&[x, y, h + 0.022 - 0.0015]);
+        data.forward();
+        let (m, d) = (model.ffi() as *const _, data.ffi() as *const _ as *mut _);
+        let na = unsafe { theirs(m, d, a.as_mut_ptr(), hf, ball, 0.0) } as usize;
+        let nb = unsafe { ours(m, d, b.as_mut_ptr(), hf, ball, 0.0) } as usize;
+        if nb == 0 && na == 0 {
+            continue;
+        }
+        let deepest = |v: &[mjPreContact]| v.iter().map(|c| c.dist).fold(f64::INFINITY, f64::min);
+        let (da, db) = (deepest(&a[..na]), deepest(&b[..nb]));
+        assert!(
+            (da - db).abs() < 2e-5,
+            "spot {k} ({x:.3}, {y:.3}): MuJoCo's deepest {da:.6}, ours {db:.6} ({na} / {nb} contacts)"
+        );
+        assert!(
+            nb <= na,
+            "spot {k}: {nb} contacts where the prisms made {na}"
+        );
+        compared += 1;
+    }
+    assert!(compared > 250, "only {compared} spots touched the surface");
 }

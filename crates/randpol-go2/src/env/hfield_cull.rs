@@ -92,7 +92,14 @@ unsafe fn clear_of_hfield(m: &mjModel, d: &mjData, hf: usize, g: usize) -> bool 
             // A plane's rbound is 0: leave such pairs to MuJoCo.
             return false;
         }
-        let margin = (*m.geom_margin.add(g)).max(*m.geom_margin.add(hf));
+        // MuJoCo adds both geoms' margins and gaps to a pair's reach (the
+        // override margin when enabled); all of them, and the override's
+        // value unconditionally, only widen the test.
+        let margin = *m.geom_margin.add(g)
+            + *m.geom_margin.add(hf)
+            + *m.geom_gap.add(g)
+            + *m.geom_gap.add(hf)
+            + m.opt.o_margin.max(0.0);
         let radius = rbound + margin;
         let p1 = std::slice::from_raw_parts(d.geom_xpos.add(3 * hf), 3);
         let r1 = std::slice::from_raw_parts(d.geom_xmat.add(9 * hf), 9);

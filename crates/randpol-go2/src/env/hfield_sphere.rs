@@ -11,7 +11,7 @@
 //! never make, and each adds four pyramid rows to the solver.
 //!
 //! The surface itself is MuJoCo's triangle mesh of the samples (each cell
-//! split along the diagonal from (row + 1, col) to (row, col + 1)). A
+//! split along the diagonal from (row, col) to (row + 1, col + 1)). A
 //! sphere touches it where the distance from its centre to the surface has
 //! a local minimum within the radius: the foot of the perpendicular in a
 //! triangle's interior, or a point on an edge or vertex that every triangle
@@ -45,10 +45,25 @@ pub fn set_hfield_sphere_contacts(on: bool) {
     // are valid colliders for this pair of types.
     unsafe {
         let table = &raw mut mujoco_c::mjCOLLISIONFUNC;
-        let original = *MUJOCO_COLLIDER.get_or_init(|| (*table)[h][s]);
+        let original = mujoco_hfield_sphere();
         (*table)[h][s] = if on { Some(hfield_sphere) } else { original };
     }
     INSTALLED.store(on, Ordering::Relaxed);
+}
+
+/// MuJoCo's own sphere-heightfield collider (the prisms), whichever is
+/// installed: what [`hfield_sphere`] falls back to, and what tests compare
+/// it with.
+pub fn mujoco_hfield_sphere() -> mujoco_c::mjfCollision {
+    let (h, s) = (
+        mjtGeom::mjGEOM_HFIELD as usize,
+        mjtGeom::mjGEOM_SPHERE as usize,
+    );
+    // SAFETY: a read of one entry of MuJoCo's public collider table.
+    *MUJOCO_COLLIDER.get_or_init(|| {
+        let table = &raw const mujoco_c::mjCOLLISIONFUNC;
+        unsafe { (*table)[h][s] }
+    })
 }
 
 /// Whether [`hfield_sphere`] is installed.
@@ -180,9 +195,31 @@ impl HfieldView<'_> {
     /// split as MuJoCo splits them, as grid vertex ids.
     fn cell_triangles(&self, r: usize, c: usize) -> [[(usize, usize); 3]; 2] {
         [
-            [(r, c), (r + 1, c), (r, c + 1)],
-            [(r + 1, c), (r, c + 1), (r + 1, c + 1)],
+            [(r + 1, c), (r, c), (r + 1, c + 1)],
+            [(r, c), (r + 1, c + 1), (r, c + 1)],
         ]
+    }
+
+    /// The surface's height at (x, y), inside the grid: the plane of the
+    /// triangle holding the point.
+    fn height_at(&self, x: f64, y: f64, dx: f64, dy: f64) -> Option<f64> {
+        let u = (x + self.size[0]) / dx;
+        let v = (y + self.size[1]) / dy;
+        if !(u >= 0.0 && v >= 0.0 && u <= (self.ncol - 1) as f64 && v <= (self.nrow - 1) as f64) {
+            return None;
+        }
+        let c = (u.floor() as usize).min(self.ncol - 2);
+        let r = (v.floor() as usize).min(self.nrow - 2);
+        let (u, v) = (u - c as f64, v - r as f64);
+        let h = |rr: usize, cc: usize| f64::from(self.data[rr * self.ncol + cc]) * self.size[2];
+        let (h00, h10, h01, h11) = (h(r, c), h(r + 1, c), h(r, c + 1), h(r + 1, c + 1));
+        // (r, c) at (0, 0) and (r + 1, c + 1) at (1, 1) in (u, v): the
+        // triangle with (r + 1, c) holds v >= u, the one with (r, c + 1) the rest.
+        Some(if v >= u {
+            h00 + u * (h11 - h10) + v * (h10 - h00)
+        } else {
+            h00 + u * (h01 - h00) + v * (h11 - h01)
+        })
     }
 }
 
@@ -205,20 +242,35 @@ pub fn sphere_contacts(
     // Cells the footprint touches. A triangle holding a candidate point
     // (within reach of the centre) touches the footprint too, so the
     // neighbours the local-minimum test needs are among them.
-    let cells = |center: f64, half: f64, step: f64, n: usize| -> Option<(usize, usize)> {
-        let lo = ((center - reach + half) / step).floor();
-        let hi = ((center + reach + half) / step).floor();
-        if !(lo.is_finite() && hi.is_finite()) || hi < 0.0 || lo > (n - 2) as f64 {
-            return None;
-        }
-        Some((lo.max(0.0) as usize, (hi as usize).min(n - 2)))
-    };
-    let Some((c0, c1)) = cells(center[0], hf.size[0], dx, hf.ncol) else {
+    // A footprint wholly off the grid touches nothing; one across its edge
+    // may touch the heightfield's side walls, which only the prisms have.
+    let cells =
+        |center: f64, half: f64, step: f64, n: usize| -> Result<Option<(usize, usize)>, Fallback> {
+            let lo = ((center - reach + half) / step).floor();
+            let hi = ((center + reach + half) / step).floor();
+            if !(lo.is_finite() && hi.is_finite()) {
+                return Err(Fallback::UseMuJoCo);
+            }
+            if hi < 0.0 || lo > (n - 2) as f64 {
+                return Ok(None);
+            }
+            if lo < 0.0 || hi > (n - 2) as f64 {
+                return Err(Fallback::UseMuJoCo);
+            }
+            Ok(Some((lo as usize, hi as usize)))
+        };
+    let Some((c0, c1)) = cells(center[0], hf.size[0], dx, hf.ncol)? else {
         return Ok(0);
     };
-    let Some((r0, r1)) = cells(center[1], hf.size[1], dy, hf.nrow) else {
+    let Some((r0, r1)) = cells(center[1], hf.size[1], dy, hf.nrow)? else {
         return Ok(0);
     };
+    // A centre under the surface (a valley's edge or a pit's vertex can hide
+    // it from the faces' test below).
+    match hf.height_at(center[0], center[1], dx, dy) {
+        Some(h) if center[2] >= h => {}
+        _ => return Err(Fallback::UseMuJoCo),
+    }
     let count = (c1 - c0 + 1) * (r1 - r0 + 1) * 2;
     if count > MAX_TRIANGLES {
         return Err(Fallback::UseMuJoCo);
@@ -367,7 +419,7 @@ pub unsafe extern "C" fn hfield_sphere(
                 }
                 n as c_int
             }
-            Err(Fallback::UseMuJoCo) => match MUJOCO_COLLIDER.get().copied().flatten() {
+            Err(Fallback::UseMuJoCo) => match mujoco_hfield_sphere() {
                 Some(original) => original(m, d, con, g1, g2, margin),
                 None => 0,
             },
@@ -519,11 +571,46 @@ mod tests {
     }
 
     #[test]
+    fn a_cell_is_split_along_the_diagonal_mujoco_uses() {
+        // One raised sample at (x, y) = (0, 0), grid (row 4, col 4). Its cell
+        // towards +x, +y is split from (4, 4) to (5, 5); the triangle with
+        // (5, 4) holds (0.025, 0.075), where the surface is 0.05 - 0.5 y.
+        let (data, size) = grid(|x, y| {
+            if x.abs() < 1e-9 && y.abs() < 1e-9 {
+                0.05
+            } else {
+                0.0
+            }
+        });
+        let l = 1.25f64.sqrt();
+        let n = [0.0, 0.5 / l, 1.0 / l];
+        let (r, depth) = (0.022, 0.001);
+        let q = [0.025, 0.075, 0.05 - 0.5 * 0.075];
+        let c = contacts(&data, size, axpy(q, r - depth, n), r).unwrap();
+        assert_eq!(c.len(), 1, "{c:?}");
+        assert!(close(c[0].normal, n, 1e-9), "{:?}", c[0].normal);
+        assert!((c[0].dist + depth).abs() < 1e-9);
+    }
+
+    #[test]
     fn a_centre_below_the_surface_goes_back_to_mujoco() {
         let (data, size) = grid(|_, _| 0.0);
         assert_eq!(
             contacts(&data, size, [0.013, 0.037, -0.001], 0.022),
             Err(Fallback::UseMuJoCo)
         );
+        // Under a valley's edge, where both faces' nearest points are the edge.
+        let (data, size) = grid(|x, _| 0.2 * x.abs());
+        assert_eq!(
+            contacts(&data, size, [0.0, 0.03, -0.002], 0.022),
+            Err(Fallback::UseMuJoCo)
+        );
+        // Across the grid's edge: the heightfield's side wall is MuJoCo's.
+        let (data, size) = grid(|_, _| 0.0);
+        assert_eq!(
+            contacts(&data, size, [0.41, 0.0, 0.02], 0.022),
+            Err(Fallback::UseMuJoCo)
+        );
+        assert_eq!(contacts(&data, size, [0.5, 0.0, 0.02], 0.022), Ok(vec![]));
     }
 }

@@ -109,7 +109,9 @@ pub use actuator::{PdActuator, torque_speed_limit};
 pub use commands::{CommandRanges, forward_yaw_promotion, widen};
 pub use contacts::{CONTACT_FORCE_THRESHOLD, CONTACT_HISTORY};
 pub use hfield_cull::{cull_hfield_pairs, hfield_culling, set_hfield_culling};
-pub use hfield_sphere::{hfield_sphere, hfield_sphere_contacts, set_hfield_sphere_contacts};
+pub use hfield_sphere::{
+    hfield_sphere, hfield_sphere_contacts, mujoco_hfield_sphere, set_hfield_sphere_contacts,
+};
 pub use logs::EpisodeSummary;
 pub use observations::{
     ANG_VEL_SCALE, CRITIC_ANG_VEL, CRITIC_COMMAND, CRITIC_GRAVITY, CRITIC_JOINT_POS,
@@ -130,6 +132,16 @@ use terrain::CurriculumScratch;
 
 /// Action width: one joint-position offset per joint.
 pub const ACTION_DIM: usize = NUM_JOINTS;
+
+/// Envs per piece of a parallel pass over `n` envs on `threads` workers:
+/// sixteen pieces per worker. Rayon's adaptive split stops at about two
+/// pieces per worker unless work is stolen, and the pieces of a rough or
+/// falling batch differ in cost, so one worker sat idle at the end of
+/// each pass (about 6% of collection); small fixed pieces even the load.
+/// Results do not depend on the split.
+pub fn chunk_envs(n: usize, threads: usize) -> usize {
+    n.div_ceil(16 * threads.max(1)).max(1)
+}
 
 /// Read-only per-task constants the parallel passes share.
 #[derive(Debug, Clone)]
@@ -243,8 +255,8 @@ pub struct Go2VecEnv {
     envs: Vec<EnvSlot>,
     buffers: StepBuffers,
     pool: Arc<rayon::ThreadPool>,
-    /// Smallest piece of the batch a worker takes.
-    min_chunk: usize,
+    /// Envs per piece of a parallel pass ([`chunk_envs`]).
+    chunk: usize,
     ranges: CommandRanges,
     common_step: u64,
     curriculum_pending: bool,
@@ -328,7 +340,7 @@ impl Go2VecEnv {
             envs,
             buffers: StepBuffers::new(n, OBS_DIM, CRITIC_OBS_DIM),
             pool,
-            min_chunk: (n / (4 * threads)).max(1),
+            chunk: chunk_envs(n, threads),
             ranges: CommandRanges::initial(&cfg.commands),
             common_step: 0,
             curriculum_pending: false,
@@ -455,11 +467,12 @@ impl Go2VecEnv {
     /// through the injector.
     fn step_in_pool(&mut self, actions: &[f32]) {
         let c = &self.consts;
-        let min_chunk = self.min_chunk;
+        let chunk = self.chunk;
         self.envs
             .par_iter_mut()
             .zip(actions.par_chunks(ACTION_DIM))
-            .with_min_len(min_chunk)
+            .with_min_len(chunk)
+            .with_max_len(chunk)
             .for_each(|(slot, a)| physics_step(slot, c, a));
         let serial = std::time::Instant::now();
         self.collect();
@@ -470,7 +483,8 @@ impl Go2VecEnv {
             .par_iter_mut()
             .zip(self.buffers.obs.par_chunks_mut(OBS_DIM))
             .zip(self.buffers.critic_obs.par_chunks_mut(CRITIC_OBS_DIM))
-            .with_min_len(min_chunk)
+            .with_min_len(chunk)
+            .with_max_len(chunk)
             .for_each(|((slot, o), co)| {
                 let t0 = std::time::Instant::now();
                 if slot.out.done {
@@ -517,7 +531,7 @@ impl VecEnv for Go2VecEnv {
         let c = &self.consts;
         let ranges = self.ranges;
         let max = c.max_episode_steps;
-        let min_chunk = self.min_chunk;
+        let chunk = self.chunk;
         let envs = &mut self.envs;
         let obs = &mut self.buffers.obs;
         let critic = &mut self.buffers.critic_obs;
@@ -526,7 +540,8 @@ impl VecEnv for Go2VecEnv {
                 .zip(obs.par_chunks_mut(OBS_DIM))
                 .zip(critic.par_chunks_mut(CRITIC_OBS_DIM))
                 .enumerate()
-                .with_min_len(min_chunk)
+                .with_min_len(chunk)
+                .with_max_len(chunk)
                 .for_each(|(i, ((slot, o), co))| {
                     slot.rng = ChaCha8Rng::seed_from_u64(seed);
                     slot.rng.set_stream(i as u64);
