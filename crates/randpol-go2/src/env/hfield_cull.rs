@@ -6,9 +6,9 @@
 //! to the heightfield's narrow phase every `mj_step`. For a geom in the air
 //! that narrow phase still sets up two convex objects, takes six support
 //! points and walks the prisms under it before it finds nothing: about
-//! half of the collision time of a walking Go2 on the rough terrain
-//! (`cargo run --release -p randpol-go2 --example step_profile -- terrain
-//! terrain-feet`).
+//! 5-6 of the 18-19 us of the trotting Go2's narrow phase on the terrain
+//! (`cargo run --release -p randpol-go2 --example step_profile --
+//! terrain-uncull terrain`).
 //!
 //! [`cull_hfield_pairs`] is installed as MuJoCo's contact filter
 //! (`mjcb_contactfilter`), which MuJoCo calls for each candidate pair in
@@ -18,8 +18,8 @@
 //! sphere's square footprint: no prism there reaches the sphere, so the
 //! narrow phase could not have made a contact. The contacts, and with them
 //! the whole simulation, are bit for bit those without it (checked by
-//! `the_hfield_filter_changes_no_state` in the rough tests); only the time
-//! changes. MuJoCo has no per-model hook for this, so the filter is global
+//! `the_hfield_filter_changes_no_state` in `tests/hfield_collision.rs`);
+//! only the time changes. MuJoCo has no per-model hook for this, so the filter is global
 //! to the process; for any pair without a heightfield it returns what
 //! MuJoCo's own test returns.
 
