@@ -10,7 +10,9 @@ command -v mpirun >/dev/null 2>&1 || out+=(openmpi-bin)
 compgen -G '/usr/lib/*/openmpi/include/mpi.h' >/dev/null ||
     compgen -G '/usr/include/*/mpi.h' >/dev/null ||
     [[ -e /usr/include/mpi.h ]] || out+=(libopenmpi-dev)
-[[ "$LIBS" == *'libclang'* ]] || out+=(libclang-dev)
+# bindgen loads libclang itself (libclang.so, libclang-14.so.1, ...), not
+# the C++ interface libclang-cpp that some toolchains bring along.
+grep -Eq '(^|[[:space:]])libclang(-[0-9.]+)?\.so' <<<"$LIBS" || out+=(libclang-dev)
 if [[ "${1:-}" == --missing ]]; then
     echo "${out[@]:-}"
     exit 0
