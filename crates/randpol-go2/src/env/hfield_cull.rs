@@ -19,13 +19,14 @@
 //! narrow phase could not have made a contact. The contacts, and with them
 //! the whole simulation, are bit for bit those without it (checked by
 //! `the_hfield_filter_changes_no_state` in `tests/hfield_collision.rs`);
-//! only the time changes. MuJoCo has no per-model hook for this, so the filter is global
-//! to the process; for any pair without a heightfield it returns what
-//! MuJoCo's own test returns.
+//! only the time changes. MuJoCo has no per-model hook for this, so the
+//! filter is global to the process; for any pair without a heightfield it
+//! returns what MuJoCo's own test returns.
 
 use std::os::raw::c_int;
 use std::sync::atomic::{AtomicBool, Ordering};
 
+use super::hfield_sphere::{HfieldView, in_hfield_frame};
 use crate::mujoco_rs::mujoco_c::{self, mjData, mjModel, mjtGeom};
 
 static INSTALLED: AtomicBool = AtomicBool::new(false);
@@ -101,22 +102,12 @@ unsafe fn clear_of_hfield(m: &mjModel, d: &mjData, hf: usize, g: usize) -> bool 
             + *m.geom_gap.add(hf)
             + m.opt.o_margin.max(0.0);
         let radius = rbound + margin;
-        let p1 = std::slice::from_raw_parts(d.geom_xpos.add(3 * hf), 3);
-        let r1 = std::slice::from_raw_parts(d.geom_xmat.add(9 * hf), 9);
-        let p2 = std::slice::from_raw_parts(d.geom_xpos.add(3 * g), 3);
-        let dp = [p2[0] - p1[0], p2[1] - p1[1], p2[2] - p1[2]];
-        // The geom's centre in the heightfield's frame (R1^T dp).
-        let local: [f64; 3] =
-            std::array::from_fn(|j| r1[j] * dp[0] + r1[3 + j] * dp[1] + r1[6 + j] * dp[2]);
-        let h = *m.geom_dataid.add(hf) as usize;
-        let (nrow, ncol) = (
-            *m.hfield_nrow.add(h) as usize,
-            *m.hfield_ncol.add(h) as usize,
-        );
+        let (_, _, local) = in_hfield_frame(d, hf, g);
+        let view = HfieldView::of_geom(m, hf);
+        let (nrow, ncol, size) = (view.nrow, view.ncol, view.size);
         if nrow < 2 || ncol < 2 {
             return false;
         }
-        let size = std::slice::from_raw_parts(m.hfield_size.add(4 * h), 4);
         let dx = 2.0 * size[0] / (ncol - 1) as f64;
         let dy = 2.0 * size[1] / (nrow - 1) as f64;
         // Sample columns and rows whose cells the footprint touches; a
@@ -135,11 +126,9 @@ unsafe fn clear_of_hfield(m: &mjModel, d: &mjData, hf: usize, g: usize) -> bool 
         let Some((r0, r1)) = span(local[1], size[1], dy, nrow) else {
             return false;
         };
-        let data = m.hfield_data.add(*m.hfield_adr.add(h) as usize);
         let mut top = f32::NEG_INFINITY;
         for r in r0..=r1 {
-            let row = std::slice::from_raw_parts(data.add(r * ncol + c0), c1 - c0 + 1);
-            for &z in row {
+            for &z in &view.data[r * ncol + c0..=r * ncol + c1] {
                 top = top.max(z);
             }
         }

@@ -32,14 +32,18 @@ use crate::mujoco_rs::mujoco_c::{self, mjData, mjModel, mjPreContact, mjtGeom, m
 static MUJOCO_COLLIDER: OnceLock<mujoco_c::mjfCollision> = OnceLock::new();
 static INSTALLED: AtomicBool = AtomicBool::new(false);
 
+/// The sphere-heightfield entry of MuJoCo's collider table (the lower
+/// geom type first, as MuJoCo indexes it).
+const TABLE_ENTRY: (usize, usize) = (
+    mjtGeom::mjGEOM_HFIELD as usize,
+    mjtGeom::mjGEOM_SPHERE as usize,
+);
+
 /// Installs (or removes) [`hfield_sphere`] as the sphere-heightfield
 /// collider of every model in the process (MuJoCo's collider table is
 /// global, like its callbacks). Called when a terrain model is built.
 pub fn set_hfield_sphere_contacts(on: bool) {
-    let (h, s) = (
-        mjtGeom::mjGEOM_HFIELD as usize,
-        mjtGeom::mjGEOM_SPHERE as usize,
-    );
+    let (h, s) = TABLE_ENTRY;
     // SAFETY: `mjCOLLISIONFUNC` is MuJoCo's public collider table
     // (mujoco.h); each entry is a function pointer and both values stored
     // are valid colliders for this pair of types.
@@ -55,10 +59,7 @@ pub fn set_hfield_sphere_contacts(on: bool) {
 /// installed: what [`hfield_sphere`] falls back to, and what tests compare
 /// it with.
 pub fn mujoco_hfield_sphere() -> mujoco_c::mjfCollision {
-    let (h, s) = (
-        mjtGeom::mjGEOM_HFIELD as usize,
-        mjtGeom::mjGEOM_SPHERE as usize,
-    );
+    let (h, s) = TABLE_ENTRY;
     // SAFETY: a read of one entry of MuJoCo's public collider table.
     *MUJOCO_COLLIDER.get_or_init(|| {
         let table = &raw const mujoco_c::mjCOLLISIONFUNC;
@@ -182,7 +183,32 @@ pub enum Fallback {
     UseMuJoCo,
 }
 
-impl HfieldView<'_> {
+impl<'a> HfieldView<'a> {
+    /// Heightfield geom `hf`'s heightfield, read from MuJoCo's model.
+    ///
+    /// # Safety
+    /// `hf` is a heightfield geom of `m`.
+    pub(super) unsafe fn of_geom(m: &'a mjModel, hf: usize) -> Self {
+        // SAFETY: arrays MuJoCo sizes by ngeom, nhfield and nhfielddata, at
+        // the indices the model gives.
+        unsafe {
+            let h = *m.geom_dataid.add(hf) as usize;
+            let (nrow, ncol) = (
+                *m.hfield_nrow.add(h) as usize,
+                *m.hfield_ncol.add(h) as usize,
+            );
+            HfieldView {
+                nrow,
+                ncol,
+                size: std::array::from_fn(|k| *m.hfield_size.add(4 * h + k)),
+                data: std::slice::from_raw_parts(
+                    m.hfield_data.add(*m.hfield_adr.add(h) as usize),
+                    nrow * ncol,
+                ),
+            }
+        }
+    }
+
     fn vertex(&self, r: usize, c: usize, dx: f64, dy: f64) -> V3 {
         [
             c as f64 * dx - self.size[0],
@@ -359,6 +385,24 @@ pub fn sphere_contacts(
     Ok(made)
 }
 
+/// The heightfield geom `hf`'s world position and rotation (row-major),
+/// and geom `g`'s centre in the heightfield's frame.
+///
+/// # Safety
+/// `hf` and `g` are geoms of the model `d` belongs to.
+pub(super) unsafe fn in_hfield_frame(d: &mjData, hf: usize, g: usize) -> (&[f64], &[f64], V3) {
+    // SAFETY: geom_xpos and geom_xmat hold 3 and 9 numbers per geom.
+    unsafe {
+        let p1 = std::slice::from_raw_parts(d.geom_xpos.add(3 * hf), 3);
+        let r1 = std::slice::from_raw_parts(d.geom_xmat.add(9 * hf), 9);
+        let p2 = std::slice::from_raw_parts(d.geom_xpos.add(3 * g), 3);
+        let dp = [p2[0] - p1[0], p2[1] - p1[1], p2[2] - p1[2]];
+        // R1^T dp.
+        let local = std::array::from_fn(|j| r1[j] * dp[0] + r1[3 + j] * dp[1] + r1[6 + j] * dp[2]);
+        (p1, r1, local)
+    }
+}
+
 /// MuJoCo's collider signature for (heightfield `g1`, sphere `g2`).
 ///
 /// # Safety
@@ -376,26 +420,8 @@ pub unsafe extern "C" fn hfield_sphere(
     unsafe {
         let (mm, dd) = (&*m, &*d);
         let (hf, g) = (g1 as usize, g2 as usize);
-        let h = *mm.geom_dataid.add(hf) as usize;
-        let (nrow, ncol) = (
-            *mm.hfield_nrow.add(h) as usize,
-            *mm.hfield_ncol.add(h) as usize,
-        );
-        let view = HfieldView {
-            nrow,
-            ncol,
-            size: std::array::from_fn(|k| *mm.hfield_size.add(4 * h + k)),
-            data: std::slice::from_raw_parts(
-                mm.hfield_data.add(*mm.hfield_adr.add(h) as usize),
-                nrow * ncol,
-            ),
-        };
-        let p1 = std::slice::from_raw_parts(dd.geom_xpos.add(3 * hf), 3);
-        let r1 = std::slice::from_raw_parts(dd.geom_xmat.add(9 * hf), 9);
-        let p2 = std::slice::from_raw_parts(dd.geom_xpos.add(3 * g), 3);
-        let dp = [p2[0] - p1[0], p2[1] - p1[1], p2[2] - p1[2]];
-        let center: V3 =
-            std::array::from_fn(|j| r1[j] * dp[0] + r1[3 + j] * dp[1] + r1[6 + j] * dp[2]);
+        let view = HfieldView::of_geom(mm, hf);
+        let (p1, r1, center) = in_hfield_frame(dd, hf, g);
         let radius = *mm.geom_size.add(3 * g);
         let mut local = [LocalContact {
             dist: 0.0,
