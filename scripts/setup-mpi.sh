@@ -39,19 +39,8 @@ command -v apt-get >/dev/null 2>&1 ||
     fail "missing: $todo, and no apt-get to install them with." \
         "Install an MPI library with its headers and mpirun (Open MPI or MPICH) and libclang."
 
-log="$(mktemp)"
-trap 'rm -f "$log"' EXIT
-echo "setup-mpi: installing $todo (apt-get, as root)"
-# shellcheck disable=SC2086
-if ! DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends $todo >"$log" 2>&1; then
-    echo "setup-mpi: refreshing the package lists (apt-get update)"
-    apt-get update >>"$log" 2>&1 || true
-    # shellcheck disable=SC2086
-    DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends $todo >>"$log" 2>&1 || {
-        tail -n 30 "$log" >&2
-        fail "apt-get could not install $todo (log above)."
-    }
-fi
+# shellcheck disable=SC2086 # one word per package
+"$here/apt-install.sh" setup-mpi $todo
 todo="$("$here/have-mpi.sh" --missing)"
 [[ -z "$todo" ]] || fail "still missing after apt-get: $todo"
 echo "setup-mpi: installed; Open MPI (mpirun, mpi.h) and libclang are present"

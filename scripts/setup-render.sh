@@ -16,6 +16,7 @@
 # Idempotent: when everything is present, it only checks and exits.
 
 set -euo pipefail
+here="$(cd "$(dirname "$0")" && pwd)"
 
 PACKAGES=(libegl1 libegl-mesa0 libgl1-mesa-dri ffmpeg xvfb xdotool)
 
@@ -63,19 +64,8 @@ command -v apt-get >/dev/null 2>&1 ||
     fail "missing: $todo, and no apt-get to install them with." \
         "Install the equivalents of Debian's ${PACKAGES[*]} (EGL, Mesa's EGL and DRI drivers, ffmpeg)."
 
-log="$(mktemp)"
-trap 'rm -f "$log"' EXIT
-echo "setup-render: installing $todo (apt-get, as root)"
-# shellcheck disable=SC2086
-if ! DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends $todo >"$log" 2>&1; then
-    echo "setup-render: refreshing the package lists (apt-get update)"
-    apt-get update >>"$log" 2>&1 || true
-    # shellcheck disable=SC2086
-    DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends $todo >>"$log" 2>&1 || {
-        tail -n 30 "$log" >&2
-        fail "apt-get could not install $todo (log above)."
-    }
-fi
+# shellcheck disable=SC2086 # one word per package
+"$here/apt-install.sh" setup-render $todo
 LIBS="$("$LDCONFIG" -p 2>/dev/null || true)"
 todo="$(missing)"
 [[ -z "$todo" ]] || fail "still missing after apt-get: $todo"
