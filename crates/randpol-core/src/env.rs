@@ -121,7 +121,13 @@ impl EpisodeExtras {
 
     /// Replaces `key` by a single value (for levels and other states, not events).
     pub fn set(&mut self, key: &str, value: f64) {
-        self.entries.insert(key.to_string(), (value, 1));
+        // In place when present: envs set their states every step.
+        match self.entries.get_mut(key) {
+            Some(e) => *e = (value, 1),
+            None => {
+                self.entries.insert(key.to_string(), (value, 1));
+            }
+        }
     }
 
     pub fn mean(&self, key: &str) -> Option<f64> {

@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 /// `(x - mean) / (std + eps)` with `eps = 0.01` added to the std. With
 /// [`ObsNormalizerStyle::RunningMeanStd`] it is `(x - mean) / sqrt(var +
 /// 1e-8)` instead, and `clip` bounds the result to `[-clip, clip]`.
-#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct EmpiricalNormalizer {
     pub mean: Vec<f64>,
     pub var: Vec<f64>,
@@ -22,14 +22,31 @@ pub struct EmpiricalNormalizer {
     pub style: ObsNormalizerStyle,
     #[serde(default)]
     pub clip: Option<f32>,
-    /// Cached `1 / (std + eps)` and mean in f32 for the hot path.
+    /// The f32 mean and `1 / (std + eps)` of the hot path, refilled in
+    /// place when stale, so a step allocates nothing.
     #[serde(skip)]
-    cache: Option<(Vec<f32>, Vec<f32>)>,
+    cache: (Vec<f32>, Vec<f32>),
+    #[serde(skip)]
+    cache_fresh: bool,
     /// The reduction buffer of [`update_across`](Self::update_across) over
     /// several ranks, kept so a step allocates nothing; emptied after each
     /// use, so equal statistics compare equal.
     #[serde(skip)]
     reduce: Vec<f64>,
+}
+
+/// Equal statistics and formula; the f32 cache and the reduction buffer
+/// are scratch and do not count.
+impl PartialEq for EmpiricalNormalizer {
+    fn eq(&self, other: &Self) -> bool {
+        self.mean == other.mean
+            && self.var == other.var
+            && self.count == other.count
+            && self.eps == other.eps
+            && self.until == other.until
+            && self.style == other.style
+            && self.clip == other.clip
+    }
 }
 
 impl EmpiricalNormalizer {
@@ -42,7 +59,8 @@ impl EmpiricalNormalizer {
             until: None,
             style: ObsNormalizerStyle::RslRl,
             clip: None,
-            cache: None,
+            cache: (Vec::new(), Vec::new()),
+            cache_fresh: false,
             reduce: Vec::new(),
         }
     }
@@ -121,35 +139,41 @@ impl EmpiricalNormalizer {
             self.var[j] += rate * (var_x - self.var[j] + delta * (mean_x - new_mean));
             self.mean[j] = new_mean;
         }
-        self.cache = None;
+        self.cache_fresh = false;
     }
 
     /// Drops the cached f32 copy after the statistics were replaced wholesale.
     pub fn invalidate(&mut self) {
-        self.cache = None;
+        self.cache_fresh = false;
     }
 
     /// The f32 `(mean, 1 / (std + eps))` (or `1 / sqrt(var + eps)`) that
     /// [`normalize`](Self::normalize) applies before its clip; an export
     /// folds exactly these into its graph.
     pub fn f32_mean_and_inv_std(&self) -> (Vec<f32>, Vec<f32>) {
-        let mean = self.mean.iter().map(|&m| m as f32).collect();
-        let inv = self
-            .var
-            .iter()
-            .map(|&v| match self.style {
-                ObsNormalizerStyle::RslRl => (1.0 / (v.sqrt() + self.eps)) as f32,
-                ObsNormalizerStyle::RunningMeanStd => (1.0 / (v + self.eps).sqrt()) as f32,
-            })
-            .collect();
-        (mean, inv)
+        let mut out = (Vec::new(), Vec::new());
+        self.write_f32_mean_and_inv_std(&mut out.0, &mut out.1);
+        out
     }
 
-    fn cache(&mut self) -> &(Vec<f32>, Vec<f32>) {
-        if self.cache.is_none() {
-            self.cache = Some(self.f32_mean_and_inv_std());
+    fn write_f32_mean_and_inv_std(&self, mean: &mut Vec<f32>, inv: &mut Vec<f32>) {
+        mean.clear();
+        mean.extend(self.mean.iter().map(|&m| m as f32));
+        inv.clear();
+        inv.extend(self.var.iter().map(|&v| match self.style {
+            ObsNormalizerStyle::RslRl => (1.0 / (v.sqrt() + self.eps)) as f32,
+            ObsNormalizerStyle::RunningMeanStd => (1.0 / (v + self.eps).sqrt()) as f32,
+        }));
+    }
+
+    fn cache(&mut self) -> (&[f32], &[f32]) {
+        if !self.cache_fresh {
+            let (mut mean, mut inv) = std::mem::take(&mut self.cache);
+            self.write_f32_mean_and_inv_std(&mut mean, &mut inv);
+            self.cache = (mean, inv);
+            self.cache_fresh = true;
         }
-        self.cache.as_ref().unwrap()
+        (&self.cache.0, &self.cache.1)
     }
 
     /// Writes the normalized `x` into `out` (both `[rows, dim]`).

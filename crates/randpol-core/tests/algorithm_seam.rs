@@ -7,104 +7,13 @@ use randpol_core::algo::model::ModelShape;
 use randpol_core::algo::{ActorCritic, OnPolicyAlgorithm, Ppo, UpdateStats, build_model};
 use randpol_core::checkpoint::{self, CheckpointError, CheckpointReader, CheckpointWriter};
 use randpol_core::config::{AlgorithmConfig, AlgorithmKind, ModelConfig};
-use randpol_core::env::{EnvSpec, EpisodeExtras, StepBuffers, VecEnv};
+use randpol_core::env::EnvSpec;
 use randpol_core::runner::{OnPolicyRunner, RunnerConfig};
 use serde::Deserialize;
+
+mod common;
+use common::{CRITIC, ENVS, ToyEnv};
 use std::path::PathBuf;
-
-const ENVS: usize = 8;
-const OBS: usize = 3;
-const CRITIC: usize = 4;
-const ACT: usize = 2;
-const EPISODE: usize = 7;
-
-/// A point pushed by the actions, rewarded for staying near the origin;
-/// truncated every `EPISODE` steps, terminated when it strays far.
-struct ToyEnv {
-    x: Vec<f32>,
-    steps: Vec<usize>,
-    buf: StepBuffers,
-}
-
-impl ToyEnv {
-    fn boxed() -> Box<dyn VecEnv> {
-        Box::new(Self {
-            x: vec![0.0; ENVS],
-            steps: vec![0; ENVS],
-            buf: StepBuffers::new(ENVS, OBS, CRITIC),
-        })
-    }
-
-    fn observe(&mut self) {
-        for e in 0..ENVS {
-            let (x, s) = (self.x[e], self.steps[e] as f32);
-            self.buf.obs[e * OBS..(e + 1) * OBS].copy_from_slice(&[x, x * x, s / EPISODE as f32]);
-            self.buf.critic_obs[e * CRITIC..(e + 1) * CRITIC].copy_from_slice(&[x, x * x, s, 1.0]);
-        }
-    }
-}
-
-impl VecEnv for ToyEnv {
-    fn spec(&self) -> EnvSpec {
-        EnvSpec {
-            num_envs: ENVS,
-            obs_dim: OBS,
-            critic_obs_dim: CRITIC,
-            action_dim: ACT,
-            max_episode_steps: EPISODE,
-        }
-    }
-
-    fn reset(&mut self, seed: u64, random_episode_length: bool) {
-        for e in 0..ENVS {
-            self.x[e] = ((seed as usize + e) % 5) as f32 * 0.1 - 0.2;
-            self.steps[e] = if random_episode_length {
-                e % EPISODE
-            } else {
-                0
-            };
-        }
-        self.observe();
-    }
-
-    fn step(&mut self, actions: &[f32]) {
-        for e in 0..ENVS {
-            let (a0, a1) = (actions[e * ACT], actions[e * ACT + 1]);
-            self.x[e] += 0.1 * (a0 - 0.5 * a1);
-            self.steps[e] += 1;
-            self.buf.rewards[e] = -self.x[e] * self.x[e] - 0.01 * (a0 * a0 + a1 * a1);
-            let terminated = self.x[e].abs() > 2.0;
-            let truncated = !terminated && self.steps[e] >= EPISODE;
-            self.buf.terminated[e] = terminated as u8;
-            self.buf.truncated[e] = truncated as u8;
-            if terminated || truncated {
-                self.x[e] = 0.0;
-                self.steps[e] = 0;
-            }
-        }
-        self.observe();
-    }
-
-    fn buffers(&self) -> &StepBuffers {
-        &self.buf
-    }
-
-    fn drain_extras(&mut self, _out: &mut EpisodeExtras) {}
-
-    fn save_state(&self) -> serde_json::Value {
-        serde_json::json!({ "x": self.x, "steps": self.steps })
-    }
-
-    fn load_state(&mut self, state: &serde_json::Value) -> Result<(), String> {
-        let x: Vec<f32> = serde_json::from_value(state["x"].clone()).map_err(|e| e.to_string())?;
-        let steps: Vec<usize> =
-            serde_json::from_value(state["steps"].clone()).map_err(|e| e.to_string())?;
-        self.x = x;
-        self.steps = steps;
-        self.observe();
-        Ok(())
-    }
-}
 
 fn configs(kind: AlgorithmKind) -> (AlgorithmConfig, ModelConfig, RunnerConfig) {
     let algo = AlgorithmConfig {

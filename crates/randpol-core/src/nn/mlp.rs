@@ -100,10 +100,14 @@ pub struct MlpWorkspace {
     w_src: Vec<Vec<f32>>,
     /// The gradient with respect to the MLP input, when requested.
     pub d_input: Vec<f32>,
+    /// Where each layer's output starts, for the forward blocks; refilled
+    /// every pass (the buffers do not move between passes, but a clone's
+    /// do), kept so a pass allocates nothing.
+    out_ptrs: Vec<RowsPtr>,
 }
 
 /// A raw pointer that may cross threads: each task writes rows no other task touches.
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, Debug)]
 struct RowsPtr(*mut f32);
 unsafe impl Send for RowsPtr {}
 unsafe impl Sync for RowsPtr {}
@@ -235,6 +239,7 @@ impl Mlp {
                 .collect(),
             w_src: vec![Vec::new(); self.layers.len()],
             d_input: Vec::new(),
+            out_ptrs: Vec::with_capacity(self.layers.len()),
         }
     }
 
@@ -271,11 +276,10 @@ impl Mlp {
             src.extend_from_slice(w);
         }
         let w_t = &ws.w_t;
-        let outs: Vec<RowsPtr> = ws
-            .outs
-            .iter_mut()
-            .map(|o| RowsPtr(o.as_mut_ptr()))
-            .collect();
+        ws.out_ptrs.clear();
+        ws.out_ptrs
+            .extend(ws.outs.iter_mut().map(|o| RowsPtr(o.as_mut_ptr())));
+        let outs = &ws.out_ptrs;
         let block = forward_block_rows(batch, rayon::current_num_threads());
         let n_blocks = batch.div_ceil(block);
         (0..n_blocks).into_par_iter().for_each(|blk| {
