@@ -147,7 +147,17 @@ pub struct WalkRow {
     pub env_steps: f64,
     pub wall_clock_s: f64,
     pub env_steps_per_s: f64,
+    /// Over the last 100 episodes at that iteration: what the criterion
+    /// read, so a seed that did not walk says how far it was.
+    pub track_lin_vel_xy: Option<f64>,
+    pub falls: Option<f64>,
+    /// Rough variant: each tile kind's falls (`Terrain/falls_<kind>`),
+    /// the mean of the last 20 iterations up to that one.
+    pub falls_by_tile_kind: Vec<(String, f64)>,
 }
+
+/// Iterations averaged for [`WalkRow::falls_by_tile_kind`].
+const TILE_KIND_ROWS: usize = 20;
 
 /// The median of `v` (the mean of the middle two for an even count).
 fn median(mut v: Vec<f64>) -> Option<f64> {
@@ -207,6 +217,20 @@ fn bench_walk(
                 m.last(TIME_ELAPSED).unwrap_or(0.0),
             ),
         };
+        let at = m.row_of_iteration(iteration);
+        let last = at.and_then(|i| m.last_episodes(i));
+        let falls_by_tile_kind = at
+            .map(|i| {
+                randpol_terrain::TileKind::ALL
+                    .iter()
+                    .filter_map(|k| {
+                        let key = randpol_go2::log_keys::terrain_falls(*k);
+                        m.mean_of_rows(&key, i.saturating_sub(TILE_KIND_ROWS - 1)..=i)
+                            .map(|f| (k.name().to_string(), f))
+                    })
+                    .collect()
+            })
+            .unwrap_or_default();
         rows.push(WalkRow {
             seed,
             run_dir: dir,
@@ -215,6 +239,9 @@ fn bench_walk(
             env_steps,
             wall_clock_s: secs,
             env_steps_per_s: env_steps / secs.max(1e-9),
+            track_lin_vel_xy: last.map(|l| l.track_lin_vel_xy),
+            falls: last.map(|l| l.falls),
+            falls_by_tile_kind,
         });
     }
     let walked: Vec<&WalkRow> = rows.iter().filter(|r| r.walked).collect();
@@ -256,27 +283,57 @@ fn bench_walk(
         rayon::current_num_threads()
     );
     println!();
-    println!("| seed | walked | iteration | env steps | wall-clock s | env steps/s |");
-    println!("|---|---|---|---|---|---|");
+    println!(
+        "| seed | walked | iteration | env steps | wall-clock s | env steps/s | linear tracking | falls |"
+    );
+    println!("|---|---|---|---|---|---|---|---|");
+    let opt = |v: Option<f64>, pct: bool| match v {
+        Some(x) if pct => format!("{:.1}%", 100.0 * x),
+        Some(x) => format!("{x:.3}"),
+        None => "-".into(),
+    };
     for r in &rows {
         println!(
-            "| {} | {} | {} | {:.0} | {:.1} | {:.0} |",
+            "| {} | {} | {} | {:.0} | {:.1} | {:.0} | {} | {} |",
             r.seed,
             if r.walked { "yes" } else { "no (budget ended)" },
             r.iteration,
             r.env_steps,
             r.wall_clock_s,
-            r.env_steps_per_s
+            r.env_steps_per_s,
+            opt(r.track_lin_vel_xy, false),
+            opt(r.falls, true)
         );
     }
     match (med(|r| r.env_steps), med(|r| r.wall_clock_s)) {
         (Some(steps), Some(secs)) => println!(
-            "| median | {}/{} | | {steps:.0} | {secs:.1} | {:.0} |",
+            "| median | {}/{} | | {steps:.0} | {secs:.1} | {:.0} | | |",
             walked.len(),
             rows.len(),
             med(|r| r.env_steps_per_s).unwrap_or(0.0)
         ),
-        _ => println!("| median | {}/{} | | - | - | - |", walked.len(), rows.len()),
+        _ => println!(
+            "| median | {}/{} | | - | - | - | | |",
+            walked.len(),
+            rows.len()
+        ),
+    }
+    println!(
+        "(linear tracking and falls: the last 100 episodes at that iteration; walking needs >= {:.2} and <= {:.0}%)",
+        criterion.min_tracking,
+        100.0 * criterion.max_falls
+    );
+    if rows.iter().any(|r| !r.falls_by_tile_kind.is_empty()) {
+        println!();
+        println!("falls by tile kind, mean of the {TILE_KIND_ROWS} iterations up to that one:");
+        for r in &rows {
+            let parts: Vec<String> = r
+                .falls_by_tile_kind
+                .iter()
+                .map(|(k, f)| format!("{k} {:.0}%", 100.0 * f))
+                .collect();
+            println!("  seed {}: {}", r.seed, parts.join(", "));
+        }
     }
     println!();
     println!("written: {}", parent.join("walk.json").display());

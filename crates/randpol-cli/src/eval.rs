@@ -20,10 +20,16 @@
 //!   sum / 20 s), `error_vel_xy` = mean |cmd_xy - v_xy|, `error_vel_yaw` =
 //!   mean |cmd_wz - w_z|; plus the fall fraction and the mean length.
 //!
+//! - Terrain (rough variant): each env's level is drawn as training starts
+//!   them, uniform in [0, `max_init_level`], unless `--terrain-levels all`
+//!   spreads them uniformly over every row, as Isaac Lab's play configs do;
+//!   the levels stay fixed for the episode. The falls, tracking and return
+//!   are also broken down by the tile kind of the env's column and by level.
+//!
 //! Other tasks (the pendulum) report the mean return of one episode per env.
 
 use anyhow::{Context, Result, bail};
-use clap::Args;
+use clap::{Args, ValueEnum};
 use randpol_core::checkpoint::{self, InferencePolicy};
 use randpol_core::env::VecEnv;
 use randpol_go2::Go2VecEnv;
@@ -51,9 +57,36 @@ pub struct EvalArgs {
     /// Switch off every randomization and the observation noise.
     #[arg(long)]
     pub no_randomization: bool,
-    /// Where to write the JSON (default: eval.json in the run directory).
+    /// Where to write the JSON (default: eval.json in the run directory;
+    /// eval-all-levels.json with `--terrain-levels all`).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Rough variant: the levels the episodes are played on.
+    #[arg(long, value_enum, default_value_t = TerrainLevels::Start)]
+    pub terrain_levels: TerrainLevels,
+}
+
+/// Which terrain levels a rough evaluation plays on.
+#[derive(ValueEnum, Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TerrainLevels {
+    /// Where training starts its envs: uniform in [0, max_init_level].
+    Start,
+    /// Uniform over every row of the map.
+    All,
+}
+
+/// Averages over the episodes played on one tile kind or one level.
+#[derive(Debug, Clone, Serialize, Default)]
+pub struct TerrainResult {
+    /// The tile kind (`flat`, `random_rough`, ...) or `level <k>`.
+    pub name: String,
+    pub episodes: usize,
+    pub mean_level: f64,
+    pub mean_reward: f64,
+    pub track_lin_vel_xy: f64,
+    pub track_ang_vel_z: f64,
+    pub fall_fraction: f64,
 }
 
 /// Averages over one command of the grid.
@@ -94,6 +127,14 @@ pub struct EvalMetrics {
     pub fall_fraction: Option<f64>,
     pub mean_episode_length: f64,
     pub per_command: Vec<CommandResult>,
+    /// Rough variant: the levels played on, and the results by the tile
+    /// kind of the env's column and by level.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub terrain_levels: Option<TerrainLevels>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub per_tile_kind: Vec<TerrainResult>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub per_level: Vec<TerrainResult>,
 }
 
 /// The checkpoint to evaluate and the run directory it belongs to, if any.
@@ -177,7 +218,12 @@ pub fn run(args: EvalArgs) -> Result<EvalResult> {
     let out = args.out.clone().unwrap_or_else(|| {
         run_dir
             .unwrap_or_else(|| ckpt.parent().map(Path::to_path_buf).unwrap_or_default())
-            .join("eval.json")
+            .join(match args.terrain_levels {
+                // Not eval.json: the report's Table I reads that one, and
+                // it is the protocol on the levels training starts on.
+                TerrainLevels::Start => "eval.json",
+                TerrainLevels::All => "eval-all-levels.json",
+            })
     });
     let text = serde_json::to_string_pretty(&result)?;
     checkpoint::write_atomic(&out, text.as_bytes())
@@ -274,32 +320,30 @@ fn eval_go2(
     args: &EvalArgs,
 ) -> Result<EvalMetrics> {
     let n = args.episodes;
-    let mut env = go2_grid_env(task, n, args.seed, args.no_randomization)?;
+    let rough = task.variant == randpol_go2::TaskVariant::Rough;
+    let mut task = task.clone();
+    if args.terrain_levels == TerrainLevels::All {
+        if !rough {
+            bail!("--terrain-levels all: this run's task is not the rough variant");
+        }
+        task.terrain.max_init_level = task.terrain.num_rows.saturating_sub(1);
+    }
+    let mut env = go2_grid_env(&task, n, args.seed, args.no_randomization)?;
+    // Read before the first step: the curriculum moves an env's level when
+    // its episode ends.
+    let tiles: Vec<randpol_terrain::Tile> = (0..n).filter_map(|i| env.terrain_tile(i)).collect();
     let eps = first_episodes(&mut env, |obs, actions| {
         policy.mean_actions(obs, n, actions)
     })?;
     let grid = eval_grid();
-    let fell = |e: &randpol_go2::env::EpisodeSummary| e.causes.fell();
-    let term =
-        |e: &randpol_go2::env::EpisodeSummary, name: &str| e.reward_term(name).unwrap_or(f64::NAN);
-    let summarize = |idx: &[usize], command: [f64; 3]| CommandResult {
-        command,
-        episodes: idx.len(),
-        mean_reward: mean(idx.iter().map(|&i| eps[i].episode_return)),
-        track_lin_vel_xy: mean(idx.iter().map(|&i| term(&eps[i], "track_lin_vel_xy"))),
-        track_ang_vel_z: mean(idx.iter().map(|&i| term(&eps[i], "track_ang_vel_z"))),
-        error_vel_xy: mean(idx.iter().map(|&i| eps[i].error_vel_xy)),
-        error_vel_yaw: mean(idx.iter().map(|&i| eps[i].error_vel_yaw)),
-        fall_fraction: mean(idx.iter().map(|&i| f64::from(u8::from(fell(&eps[i]))))),
-    };
     let all: Vec<usize> = (0..n).collect();
-    let total = summarize(&all, [f64::NAN; 3]);
+    let total = summarize(&eps, &all, [f64::NAN; 3]);
     let per_command = grid
         .iter()
         .enumerate()
         .filter_map(|(k, &cmd)| {
             let idx: Vec<usize> = (k..n).step_by(grid.len()).collect();
-            (!idx.is_empty()).then(|| summarize(&idx, cmd))
+            (!idx.is_empty()).then(|| summarize(&eps, &idx, cmd))
         })
         .collect();
     Ok(EvalMetrics {
@@ -311,7 +355,61 @@ fn eval_go2(
         fall_fraction: Some(total.fall_fraction),
         mean_episode_length: mean(eps.iter().map(|e| f64::from(e.length))),
         per_command,
+        terrain_levels: rough.then_some(args.terrain_levels),
+        // Kinds alphabetically; levels by number ("level 10" after "level 9").
+        per_tile_kind: terrain_groups(&tiles, &eps, |t| (0, t.kind.name().to_string())),
+        per_level: terrain_groups(&tiles, &eps, |t| (t.row, format!("level {}", t.row))),
     })
+}
+
+/// The means over the episodes `idx` of `eps`, as one command's row.
+fn summarize(
+    eps: &[randpol_go2::env::EpisodeSummary],
+    idx: &[usize],
+    command: [f64; 3],
+) -> CommandResult {
+    let term = |i: usize, name: &str| eps[i].reward_term(name).unwrap_or(f64::NAN);
+    CommandResult {
+        command,
+        episodes: idx.len(),
+        mean_reward: mean(idx.iter().map(|&i| eps[i].episode_return)),
+        track_lin_vel_xy: mean(idx.iter().map(|&i| term(i, "track_lin_vel_xy"))),
+        track_ang_vel_z: mean(idx.iter().map(|&i| term(i, "track_ang_vel_z"))),
+        error_vel_xy: mean(idx.iter().map(|&i| eps[i].error_vel_xy)),
+        error_vel_yaw: mean(idx.iter().map(|&i| eps[i].error_vel_yaw)),
+        fall_fraction: mean(
+            idx.iter()
+                .map(|&i| f64::from(u8::from(eps[i].causes.fell()))),
+        ),
+    }
+}
+
+/// Results grouped by `key` of each episode's tile, a sort key and the
+/// group's name, in sort-key order; empty off the terrain.
+fn terrain_groups(
+    tiles: &[randpol_terrain::Tile],
+    eps: &[randpol_go2::env::EpisodeSummary],
+    key: impl Fn(&randpol_terrain::Tile) -> (usize, String),
+) -> Vec<TerrainResult> {
+    let mut groups: std::collections::BTreeMap<(usize, String), Vec<usize>> = Default::default();
+    for (i, t) in tiles.iter().enumerate() {
+        groups.entry(key(t)).or_default().push(i);
+    }
+    groups
+        .into_iter()
+        .map(|((_, name), idx)| {
+            let r = summarize(eps, &idx, [f64::NAN; 3]);
+            TerrainResult {
+                name,
+                episodes: r.episodes,
+                mean_level: mean(idx.iter().map(|&i| tiles[i].row as f64)),
+                mean_reward: r.mean_reward,
+                track_lin_vel_xy: r.track_lin_vel_xy,
+                track_ang_vel_z: r.track_ang_vel_z,
+                fall_fraction: r.fall_fraction,
+            }
+        })
+        .collect()
 }
 
 fn eval_generic(
@@ -380,6 +478,33 @@ fn print_table(result: &EvalResult) {
             .map_or_else(|| "-".to_string(), |x| format!("{:.1}%", 100.0 * x)),
         r.mean_episode_length
     );
+    if let Some(levels) = r.terrain_levels {
+        println!();
+        println!(
+            "terrain levels: {}",
+            match levels {
+                TerrainLevels::Start => "where training starts (uniform in 0..=max_init_level)",
+                TerrainLevels::All => "uniform over every row",
+            }
+        );
+        println!();
+        println!(
+            "| tile kind / level | episodes | mean level | mean reward | lin tracking | yaw tracking | falls |"
+        );
+        println!("|---|---|---|---|---|---|---|");
+        for t in r.per_tile_kind.iter().chain(&r.per_level) {
+            println!(
+                "| {} | {} | {:.2} | {:.2} | {:.3} | {:.3} | {:.0}% |",
+                t.name,
+                t.episodes,
+                t.mean_level,
+                t.mean_reward,
+                t.track_lin_vel_xy,
+                t.track_ang_vel_z,
+                100.0 * t.fall_fraction
+            );
+        }
+    }
     if !r.per_command.is_empty() {
         println!();
         println!(

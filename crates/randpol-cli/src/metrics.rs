@@ -354,6 +354,15 @@ mod tests {
 // ---------------------------------------------------------------------------
 // Reading
 
+/// A run's last 100 episodes up to some iteration, as the walking
+/// criterion reads them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LastEpisodes {
+    pub track_lin_vel_xy: f64,
+    /// The fraction that ended in anything but a time-out.
+    pub falls: f64,
+}
+
 /// A run's `metrics.csv`: one row per iteration, `None` for an empty cell.
 #[derive(Debug, Clone)]
 pub struct Metrics {
@@ -464,11 +473,16 @@ impl Metrics {
         self.rows.iter().rev().find_map(|r| r[c])
     }
 
+    /// Mean of `name` over the rows `rows` (indices) that have it.
+    pub fn mean_of_rows(&self, name: &str, rows: std::ops::RangeInclusive<usize>) -> Option<f64> {
+        let c = self.column(name)?;
+        let v: Vec<f64> = self.rows.get(rows)?.iter().filter_map(|r| r[c]).collect();
+        (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+    }
+
     /// Mean of `name` over every row that has it.
     pub fn mean(&self, name: &str) -> Option<f64> {
-        let c = self.column(name)?;
-        let v: Vec<f64> = self.rows.iter().filter_map(|r| r[c]).collect();
-        (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+        self.mean_of_rows(name, 0..=self.rows.len().checked_sub(1)?)
     }
 
     /// `name` over the last 100 finished episodes: each row holds the mean
@@ -477,24 +491,44 @@ impl Metrics {
     /// column the last logged value stands in.
     pub fn last_episodes_mean(&self, name: &str) -> Option<f64> {
         let c = self.column(name)?;
-        let Some(e) = self.column(TRAIN_EPISODES) else {
+        if self.column(TRAIN_EPISODES).is_none() {
             return self.last(name);
-        };
-        let (mut sum, mut weight) = (0.0, 0.0);
-        for row in self.rows.iter().rev() {
-            let (Some(v), Some(n)) = (row[c], row[e]) else {
+        }
+        self.pool_last_episodes(self.rows.len().checked_sub(1)?, [c])
+            .map(|[v]| v)
+    }
+
+    /// Columns `cols` over the last 100 episodes up to row `upto`: the rows
+    /// that hold all of them and a positive episode count, newest first,
+    /// weighted by that count until it reaches 100.
+    fn pool_last_episodes<const N: usize>(
+        &self,
+        upto: usize,
+        cols: [usize; N],
+    ) -> Option<[f64; N]> {
+        let e = self.column(TRAIN_EPISODES)?;
+        let (mut sums, mut weight) = ([0.0; N], 0.0);
+        for row in self.rows.get(..=upto)?.iter().rev() {
+            let Some(n) = row[e] else {
                 continue;
             };
             if n <= 0.0 {
                 continue;
             }
-            sum += v * n;
+            let vals = cols.map(|c| row[c]);
+            if vals.iter().any(Option::is_none) {
+                continue;
+            }
+            let vals = vals.map(|v| v.unwrap_or_default());
+            for (s, v) in sums.iter_mut().zip(vals) {
+                *s += v * n;
+            }
             weight += n;
             if weight >= LAST_EPISODES {
                 break;
             }
         }
-        (weight > 0.0).then(|| sum / weight)
+        (weight > 0.0).then(|| sums.map(|s| s / weight))
     }
 
     /// The first iteration at which a run meets the walking criterion:
@@ -504,11 +538,6 @@ impl Metrics {
     pub fn first_walking(&self, c: &WalkingCriterion) -> Option<WalkingPoint> {
         let col = |n: &str| self.column(n);
         let (vx, wz) = (col(go2_keys::LIN_VEL_X_MAX)?, col(go2_keys::ANG_VEL_Z_MAX)?);
-        let (lin, out, eps) = (
-            col(go2_keys::TRACK_LIN_VEL_XY)?,
-            col(go2_keys::TIME_OUT)?,
-            col(TRAIN_EPISODES)?,
-        );
         for i in 0..self.rows.len() {
             let row = &self.rows[i];
             let at_limits = row[vx].is_some_and(|v| v >= c.lin_vel_x_max - 1e-9)
@@ -516,24 +545,9 @@ impl Metrics {
             if !at_limits {
                 continue;
             }
-            let (mut sum_lin, mut sum_out, mut weight) = (0.0, 0.0, 0.0);
-            for r in self.rows[..=i].iter().rev() {
-                let (Some(l), Some(o), Some(n)) = (r[lin], r[out], r[eps]) else {
-                    continue;
-                };
-                if n <= 0.0 {
-                    continue;
-                }
-                sum_lin += l * n;
-                sum_out += o * n;
-                weight += n;
-                if weight >= LAST_EPISODES {
-                    break;
-                }
-            }
-            if weight > 0.0
-                && sum_lin / weight >= c.min_tracking
-                && 1.0 - sum_out / weight <= c.max_falls
+            if let Some(p) = self.last_episodes(i)
+                && p.track_lin_vel_xy >= c.min_tracking
+                && p.falls <= c.max_falls
             {
                 return Some(WalkingPoint {
                     iteration: self.cell(row, ITERATION)?.round() as u64,
@@ -543,6 +557,30 @@ impl Metrics {
             }
         }
         None
+    }
+
+    /// Linear tracking and falls (episodes ending in anything but a
+    /// time-out) over the last 100 episodes up to row `i`, pooled from the
+    /// rows' means weighted by their episode counts; `None` before the
+    /// first episode ends or without the Go2 columns.
+    pub fn last_episodes(&self, i: usize) -> Option<LastEpisodes> {
+        let cols = [
+            self.column(go2_keys::TRACK_LIN_VEL_XY)?,
+            self.column(go2_keys::TIME_OUT)?,
+        ];
+        self.pool_last_episodes(i, cols)
+            .map(|[lin, out]| LastEpisodes {
+                track_lin_vel_xy: lin,
+                falls: 1.0 - out,
+            })
+    }
+
+    /// The row index of `iteration`.
+    pub fn row_of_iteration(&self, iteration: u64) -> Option<usize> {
+        let c = self.column(ITERATION)?;
+        self.rows
+            .iter()
+            .position(|r| r[c].is_some_and(|v| v.round() as u64 == iteration))
     }
 
     /// `(env steps, value)` of every row that has `name`. Curves are drawn

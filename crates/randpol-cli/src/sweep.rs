@@ -130,6 +130,7 @@ pub fn run(args: SweepArgs) -> Result<i32> {
                 seed: 1000,
                 no_randomization: false,
                 out: None,
+                terrain_levels: crate::eval::TerrainLevels::Start,
             })?;
         }
         dirs.push(dir);

@@ -460,8 +460,18 @@ fn bench_walk_reports_seeds_that_ran_out_of_budget() {
         "{stdout}"
     );
     assert!(stdout.contains("| median | 0/2 |"), "{stdout}");
+    // What the criterion read: no episode has ended in 4 steps.
+    assert!(stdout.contains("| linear tracking | falls |"), "{stdout}");
+    for seed in ["1", "2"] {
+        let row = stdout
+            .lines()
+            .find(|l| l.starts_with(&format!("| {seed} | no (budget ended) |")))
+            .unwrap_or_else(|| panic!("no row for seed {seed}: {stdout}"));
+        assert!(row.ends_with("| - | - |"), "{row}");
+    }
     let v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("walk.json")).unwrap()).unwrap();
+    assert!(v["seeds"][0]["falls"].is_null(), "{v}");
     assert_eq!(v["walked"], 0);
     assert_eq!(v["seeds"].as_array().unwrap().len(), 2);
     assert!(v["median_env_steps"].is_null());
@@ -580,6 +590,59 @@ fn the_flat_go2_task_trains_end_to_end_on_mujoco() {
             .contains("Curriculum/terrain_levels"),
         "{csv}"
     );
+    // Its evaluation over every row of the 3-row map, by tile kind and level.
+    let json = dir.join("rough-eval.json");
+    let (ok, stdout, err) = randpol(&[
+        "eval",
+        rough.to_str().unwrap(),
+        "--episodes",
+        "12",
+        "--terrain-levels",
+        "all",
+        "--out",
+        json.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    assert!(stdout.contains("| tile kind / level |"), "{stdout}");
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(v["terrain_levels"], "all");
+    let count = |key: &str| -> u64 {
+        v[key]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|g| g["episodes"].as_u64().unwrap())
+            .sum()
+    };
+    assert_eq!(
+        (count("per_tile_kind"), count("per_level")),
+        (12, 12),
+        "{v}"
+    );
+    for g in v["per_level"].as_array().unwrap() {
+        let name = g["name"].as_str().unwrap();
+        let level: f64 = name.strip_prefix("level ").unwrap().parse().unwrap();
+        assert!(
+            level < 3.0 && g["mean_level"].as_f64() == Some(level),
+            "{g}"
+        );
+    }
+    // Without --out it keeps clear of eval.json, which Table I reads.
+    let (ok, _, err) = randpol(&[
+        "eval",
+        rough.to_str().unwrap(),
+        "--episodes",
+        "4",
+        "--terrain-levels",
+        "all",
+    ]);
+    assert!(ok, "{err}");
+    assert!(rough.join("eval-all-levels.json").is_file());
+    assert!(!rough.join("eval.json").exists());
+    // The flat run has no rows to spread over: a clear refusal.
+    let (ok, _, err) = randpol(&["eval", out.to_str().unwrap(), "--terrain-levels", "all"]);
+    assert!(!ok && err.contains("not the rough variant"), "{err}");
 }
 
 /// A binary built without the `mpi` feature, started by a launcher as one

@@ -8,6 +8,20 @@ pub const LIN_VEL_X_MAX: &str = "Curriculum/lin_vel_x_max";
 pub const ANG_VEL_Z_MAX: &str = "Curriculum/ang_vel_z_max";
 /// Mean terrain level over the envs (rough variant).
 pub const TERRAIN_LEVELS: &str = "Curriculum/terrain_levels";
+/// Prefixes of the rough variant's per-tile-kind logs (`<prefix><kind>`):
+/// the fraction of the ended episodes that fell, and their mean level.
+pub const TERRAIN_FALLS: &str = "Terrain/falls_";
+pub const TERRAIN_LEVEL: &str = "Terrain/level_";
+
+/// `Terrain/falls_<kind>`.
+pub fn terrain_falls(kind: randpol_terrain::TileKind) -> String {
+    format!("{TERRAIN_FALLS}{}", kind.name())
+}
+
+/// `Terrain/level_<kind>`.
+pub fn terrain_level(kind: randpol_terrain::TileKind) -> String {
+    format!("{TERRAIN_LEVEL}{}", kind.name())
+}
 /// Mean absolute tracking errors over the command periods that ended.
 pub const ERROR_VEL_XY: &str = "Metrics/error_vel_xy";
 pub const ERROR_VEL_YAW: &str = "Metrics/error_vel_yaw";

@@ -117,11 +117,13 @@ fn terrain_levels_follow_the_distance_walked() {
     // A carried robot may land on a slope and fall before its time-out:
     // either way each env ends exactly one episode in these 5 steps.
     let mut ended = vec![0; n];
+    let mut fell = vec![false; n];
     for _ in 0..5 {
         env.step(&a);
         let b = env.buffers();
         for i in 0..n {
             ended[i] += b.truncated[i] | b.terminated[i];
+            fell[i] |= b.terminated[i] != 0;
         }
     }
     assert!(
@@ -153,6 +155,23 @@ fn terrain_levels_follow_the_distance_walked() {
     env.drain_extras(&mut x);
     let mean = after.iter().sum::<usize>() as f64 / n as f64;
     assert_eq!(x.mean("Curriculum/terrain_levels"), Some(mean));
+    // Per tile kind: the falls and the levels the episodes were played on.
+    for kind in randpol_terrain::TileKind::ALL {
+        let played: Vec<usize> = (0..n)
+            .filter(|&i| map.tile(before[i], i * 4 / n).kind == kind)
+            .collect();
+        let falls = x.mean(&format!("Terrain/falls_{}", kind.name()));
+        let level = x.mean(&format!("Terrain/level_{}", kind.name()));
+        if played.is_empty() {
+            assert_eq!((falls, level), (None, None), "{kind:?}");
+            continue;
+        }
+        let k = played.len() as f64;
+        let want_falls = played.iter().filter(|&&i| fell[i]).count() as f64 / k;
+        let want_level = played.iter().map(|&i| before[i]).sum::<usize>() as f64 / k;
+        assert_eq!(falls, Some(want_falls), "{kind:?}");
+        assert_eq!(level, Some(want_level), "{kind:?}");
+    }
 }
 
 #[test]

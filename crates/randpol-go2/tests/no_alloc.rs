@@ -1,11 +1,12 @@
 //! Stepping allocates nothing: a counting global allocator (stats_alloc) watches 500
-//! steps (with resets, pushes and command resampling) after a warm-up.
+//! steps (with resets, pushes and command resampling) after a warm-up, each
+//! followed by draining the logs, as the runner does.
 //! Its own test binary, so no other test's allocations are counted.
 
 use stats_alloc::{INSTRUMENTED_SYSTEM, StatsAlloc};
 use std::alloc::System;
 
-use randpol_core::env::VecEnv;
+use randpol_core::env::{EpisodeExtras, VecEnv};
 use randpol_go2::{Go2TaskConfig, Go2VecEnv, TaskVariant};
 
 // Counts every thread's allocations (rayon's workers included).
@@ -42,13 +43,18 @@ fn count_allocations(mut cfg: Go2TaskConfig) {
     let mut env = Go2VecEnv::new(&cfg).unwrap();
     env.reset(1, true);
     let actions: Vec<f32> = (0..16 * 12).map(|k| (k as f32 * 0.7).sin()).collect();
-    for _ in 0..30 {
+    // The runner's extras live for an iteration: their keys are added once
+    // (here, in the warm-up; every tile kind sees an episode end by then).
+    let mut extras = EpisodeExtras::default();
+    for _ in 0..60 {
         env.step(&actions);
+        env.drain_extras(&mut extras);
     }
     let steps = 500;
     let before = allocations();
     for _ in 0..steps {
         env.step(&actions);
+        env.drain_extras(&mut extras);
     }
     let n = allocations() - before;
     println!("{:?}: {n} allocations in {steps} steps", cfg.variant);

@@ -24,6 +24,16 @@ impl TileKind {
         TileKind::PyramidSlope,
         TileKind::PyramidSlopeInv,
     ];
+
+    /// The kind's name in configs and logs (`random_rough`, ...).
+    pub const fn name(self) -> &'static str {
+        match self {
+            TileKind::Flat => "flat",
+            TileKind::RandomRough => "random_rough",
+            TileKind::PyramidSlope => "pyramid_slope",
+            TileKind::PyramidSlopeInv => "pyramid_slope_inv",
+        }
+    }
 }
 
 /// One tile of the grid and the parameter its difficulty gave it.

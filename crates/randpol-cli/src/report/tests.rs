@@ -22,6 +22,13 @@ fn first_walking_pools_the_last_100_episodes_at_the_limits() {
     };
     let p = m.first_walking(&c).unwrap();
     assert_eq!((p.iteration, p.env_steps, p.seconds), (3, 300.0, 30.0));
+    // What it read there: rows 3 and 2, 80 + 50 episodes.
+    let at3 = m.last_episodes(2).unwrap();
+    assert!((at3.track_lin_vel_xy - (1.3 * 80.0 + 1.4 * 50.0) / 130.0).abs() < 1e-12);
+    assert!((at3.falls - (1.0 - (0.95 * 80.0 + 50.0) / 130.0)).abs() < 1e-12);
+    // At the end, row 4's own 100 episodes.
+    let end = m.last_episodes(3).unwrap();
+    assert!((end.track_lin_vel_xy - 1.5).abs() < 1e-12 && (end.falls - 0.1).abs() < 1e-12);
     // Without row 3, row 4's own 100 episodes fall 10% of the time.
     let csv4: String = csv
         .lines()

@@ -3,6 +3,7 @@
 //! [`VecEnv::drain_extras`](randpol_core::env::VecEnv::drain_extras) hands out.
 
 use randpol_core::env::EpisodeExtras;
+use randpol_terrain::TileKind;
 use serde::{Deserialize, Serialize};
 
 use super::{EnvScalars, EnvSlot, Termination, Terminations, state};
@@ -62,6 +63,27 @@ impl EpisodeSummary {
     }
 }
 
+/// The log keys, composed once: the env drains its logs every step.
+struct LogKeys {
+    rewards: [String; NUM_TERMS],
+    terminations: [String; 4],
+    terrain_falls: [String; 4],
+    terrain_levels: [String; 4],
+}
+
+static KEYS: std::sync::LazyLock<LogKeys> = std::sync::LazyLock::new(|| LogKeys {
+    rewards: REWARD_TERMS.map(|t| format!("{}{t}", randpol_core::log_keys::EPISODE_REWARD)),
+    terminations: Termination::ALL.map(|c| {
+        format!(
+            "{}{}",
+            randpol_core::log_keys::EPISODE_TERMINATION,
+            c.name()
+        )
+    }),
+    terrain_falls: TileKind::ALL.map(crate::log_keys::terrain_falls),
+    terrain_levels: TileKind::ALL.map(crate::log_keys::terrain_level),
+});
+
 /// Batch-wide logs accumulated between drains.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -76,6 +98,15 @@ pub(super) struct Logs {
     #[serde(with = "state::bits")]
     error_yaw: f64,
     error_periods: u64,
+    /// Rough variant: ended episodes, falls and the sum of their terrain
+    /// levels, per tile kind of the env's column ([`TileKind::ALL`] order).
+    /// Isaac Lab logs only the mean level; these say where the falls are.
+    #[serde(default)]
+    terrain_episodes: [u64; 4],
+    #[serde(default)]
+    terrain_falls: [u64; 4],
+    #[serde(default)]
+    terrain_level_sums: [u64; 4],
 }
 
 impl Logs {
@@ -88,6 +119,19 @@ impl Logs {
         for (count, cause) in self.terminations.iter_mut().zip(Termination::ALL) {
             *count += u64::from(ep.causes.contains(cause));
         }
+    }
+
+    /// Adds one ended episode on the terrain: its column's kind, its level
+    /// (the one it was played on, before the curriculum moves it) and
+    /// whether it fell.
+    pub(super) fn add_terrain_episode(&mut self, kind: TileKind, level: usize, fell: bool) {
+        let k = TileKind::ALL
+            .iter()
+            .position(|&t| t == kind)
+            .expect("TileKind::ALL lists every kind");
+        self.terrain_episodes[k] += 1;
+        self.terrain_falls[k] += u64::from(fell);
+        self.terrain_level_sums[k] += level as u64;
     }
 
     /// Moves the command periods the envs finished this step into the logs.
@@ -108,23 +152,23 @@ impl Logs {
     /// The episode means (`Episode_Reward/*`, `Episode_Termination/*`) and
     /// the command metrics, for the ones that have data.
     pub(super) fn write(&self, out: &mut EpisodeExtras) {
+        let keys = &*KEYS;
         if self.episodes > 0 {
-            for (t, name) in REWARD_TERMS.iter().enumerate() {
-                out.add_weighted(
-                    &format!("{}{name}", randpol_core::log_keys::EPISODE_REWARD),
-                    self.reward_sums[t],
-                    self.episodes,
-                );
+            for (key, &sum) in keys.rewards.iter().zip(&self.reward_sums) {
+                out.add_weighted(key, sum, self.episodes);
             }
-            for (&count, cause) in self.terminations.iter().zip(Termination::ALL) {
+            for (key, &count) in keys.terminations.iter().zip(&self.terminations) {
+                out.add_weighted(key, count as f64, self.episodes);
+            }
+        }
+        for k in 0..TileKind::ALL.len() {
+            let n = self.terrain_episodes[k];
+            if n > 0 {
+                out.add_weighted(&keys.terrain_falls[k], self.terrain_falls[k] as f64, n);
                 out.add_weighted(
-                    &format!(
-                        "{}{}",
-                        randpol_core::log_keys::EPISODE_TERMINATION,
-                        cause.name()
-                    ),
-                    count as f64,
-                    self.episodes,
+                    &keys.terrain_levels[k],
+                    self.terrain_level_sums[k] as f64,
+                    n,
                 );
             }
         }

@@ -434,7 +434,6 @@ impl Go2VecEnv {
         self.count_curriculum_step();
         let len_s = self.consts.cfg.episode_length_s;
         let root = self.consts.ids.root_qpos_adr;
-        let terrain = self.terrain_curriculum.is_some();
         let sc = &mut self.curriculum_scratch;
         sc.clear();
         let mut done = 0u64;
@@ -453,7 +452,14 @@ impl Go2VecEnv {
                 lin += ep.reward_terms[rewards::TRACK_LIN];
                 ang += ep.reward_terms[rewards::TRACK_ANG];
                 slot.last_episode = ep;
-                if terrain {
+                let tile = terrain::env_tile(
+                    self.terrain_curriculum.as_ref(),
+                    self.consts.terrain.as_deref(),
+                    i,
+                );
+                if let Some(tile) = tile {
+                    self.logs
+                        .add_terrain_episode(tile.kind, tile.row, o.causes.fell());
                     sc.record(i, slot, root, len_s);
                 }
             }

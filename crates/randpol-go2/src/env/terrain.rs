@@ -82,6 +82,18 @@ impl CurriculumScratch {
     }
 }
 
+/// The tile env `i` plays on: its level's row of its column (`None` off
+/// the terrain). A free function so the serial pass can call it while it
+/// holds the envs mutably.
+pub(super) fn env_tile<'a>(
+    tc: Option<&TerrainCurriculum>,
+    map: Option<&'a TerrainMap>,
+    i: usize,
+) -> Option<&'a randpol_terrain::Tile> {
+    let (tc, map) = (tc?, map?);
+    Some(map.tile(tc.level(i), tc.column(i)))
+}
+
 impl Go2VecEnv {
     /// Starts the terrain levels of run `seed` (rough variant) and puts
     /// every env's origin on its tile (the world origin on the flat one).
@@ -119,6 +131,17 @@ impl Go2VecEnv {
     /// Terrain level of every env (rough variant), for tests and logs.
     pub fn terrain_levels(&self) -> Option<&[usize]> {
         self.terrain_curriculum.as_ref().map(|t| t.levels())
+    }
+
+    /// The tile env `i`'s episode plays on (rough variant): its level's
+    /// row of its column.
+    pub fn terrain_tile(&self, i: usize) -> Option<randpol_terrain::Tile> {
+        env_tile(
+            self.terrain_curriculum.as_ref(),
+            self.consts.terrain.as_deref(),
+            i,
+        )
+        .copied()
     }
 
     /// The terrain map (rough variant).
