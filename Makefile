@@ -40,7 +40,8 @@ run: build
 # then the MPI tests against the system's Open MPI with it (mpirun -np 2
 # and 3), where the machine has MPI.
 # --workspace, so the dependencies' features are those of the first
-# command's build and only the crates above randpol-mpi rebuild.
+# command's build and only the mpi crates and those above randpol-mpi
+# build (randpol-go2's Cargo.toml gives syn bindgen's features for that).
 MPI_FEATURES := --workspace --features randpol/mpi,randpol-mpi/mpi
 
 test: setup
