@@ -130,6 +130,10 @@ pub enum BenchCommand {
         /// `walk.json` is written there too.
         #[arg(long)]
         out: Option<PathBuf>,
+        /// The exported policy whose actions drive the walking floor that
+        /// collection is compared with (as `bench env --actions policy`).
+        #[arg(long, default_value = "assets/policies/go2-flat-randpol/exported")]
+        policy: PathBuf,
         /// Print the JSON instead of the table.
         #[arg(long)]
         json: bool,
@@ -154,6 +158,13 @@ pub struct WalkRow {
     /// Rough variant: each tile kind's falls (`Terrain/falls_<kind>`),
     /// the mean of the last 20 iterations up to that one.
     pub falls_by_tile_kind: Vec<(String, f64)>,
+    /// Collection's env steps per second, over the same iterations.
+    pub collection_env_steps_per_s: Option<f64>,
+    /// `collection_env_steps_per_s` over the walking floor's.
+    pub collection_to_floor: Option<f64>,
+    /// The policy's passes and sampling (`Perf/act_time`) as a share of
+    /// collection, over the same iterations.
+    pub act_share: Option<f64>,
 }
 
 /// Iterations averaged for [`WalkRow::falls_by_tile_kind`].
@@ -178,11 +189,14 @@ fn bench_walk(
     seeds: u64,
     first_seed: u64,
     out: Option<PathBuf>,
+    policy: &Path,
     json: bool,
 ) -> Result<i32> {
     use crate::metrics::Metrics;
     use crate::report::WalkingCriterion;
-    use randpol_core::log_keys::{ITERATION, TIME_ELAPSED, TOTAL_STEPS};
+    use randpol_core::log_keys::{
+        ITERATION, PERF_ACT_TIME, PERF_COLLECTION_TIME, TIME_ELAPSED, TOTAL_STEPS,
+    };
     let name = source
         .name()
         .ok_or_else(|| anyhow::anyhow!("bench walk needs --preset or --config"))?;
@@ -190,6 +204,12 @@ fn bench_walk(
     let Some(criterion) = WalkingCriterion::for_task(&cfg.task) else {
         anyhow::bail!("bench walk: the walking criterion is defined for the Go2 tasks only");
     };
+    let crate::tasks::TaskConfig::Go2(task) = &cfg.task else {
+        anyhow::bail!("bench walk: the walking criterion is defined for the Go2 tasks only");
+    };
+    // Loaded before training, so a wrong --policy fails at once.
+    let mut floor_policy = ExportedPolicy::load(policy)?;
+    let steps_per_iteration = (task.num_envs * cfg.algorithm.num_steps_per_env) as f64;
     let parent = out.unwrap_or_else(|| PathBuf::from(format!("runs/bench-walk-{name}")));
     let code = crate::sweep::run(crate::sweep::SweepArgs {
         source,
@@ -231,6 +251,11 @@ fn bench_walk(
                     .collect()
             })
             .unwrap_or_default();
+        let window = at.map(|i| i.saturating_sub(TILE_KIND_ROWS - 1)..=i);
+        let collection = window
+            .clone()
+            .and_then(|w| m.mean_of_rows(PERF_COLLECTION_TIME, w));
+        let act = window.and_then(|w| m.mean_of_rows(PERF_ACT_TIME, w));
         rows.push(WalkRow {
             seed,
             run_dir: dir,
@@ -242,7 +267,22 @@ fn bench_walk(
             track_lin_vel_xy: last.map(|l| l.track_lin_vel_xy),
             falls: last.map(|l| l.falls),
             falls_by_tile_kind,
+            collection_env_steps_per_s: collection.map(|c| steps_per_iteration / c),
+            collection_to_floor: None,
+            act_share: collection.zip(act).map(|(c, a)| a / c),
         });
+    }
+    // The floor of the runs' own env count, threads, terrain and friction,
+    // measured after training so that nothing else runs beside it.
+    let floor_steps = (4096 * rayon::current_num_threads() / task.num_envs).clamp(1, 64);
+    let floor = randpol_go2::bench::measure_walking(task, floor_steps, 5, &mut |o, a| {
+        floor_policy.act(o, a)
+    })
+    .map_err(anyhow::Error::msg)?;
+    for r in &mut rows {
+        r.collection_to_floor = r
+            .collection_env_steps_per_s
+            .map(|c| c / floor.floor_env_steps_per_s);
     }
     let walked: Vec<&WalkRow> = rows.iter().filter(|r| r.walked).collect();
     let all_walked = walked.len() == rows.len();
@@ -268,6 +308,12 @@ fn bench_walk(
         "median_env_steps": med(|r| r.env_steps),
         "median_wall_clock_s": med(|r| r.wall_clock_s),
         "median_env_steps_per_s": med(|r| r.env_steps_per_s),
+        "walking_floor": {
+            "policy": policy,
+            "env_steps_per_s": floor.floor_env_steps_per_s,
+            "solver_iterations_per_mj_step": floor.floor_solver_iterations,
+            "mean_contacts": floor.floor_mean_contacts,
+        },
     });
     let text = serde_json::to_string_pretty(&summary)?;
     randpol_core::checkpoint::write_atomic(&parent.join("walk.json"), text.as_bytes())
@@ -323,6 +369,22 @@ fn bench_walk(
         criterion.min_tracking,
         100.0 * criterion.max_falls
     );
+    println!();
+    println!(
+        "collection against the walking floor ({:.0} env steps/s: physics alone under {}'s actions), mean of the {TILE_KIND_ROWS} iterations up to that one:",
+        floor.floor_env_steps_per_s,
+        policy.display()
+    );
+    for r in &rows {
+        println!(
+            "  seed {}: collection {} env steps/s, {} of the floor; the policy's passes {} of collection",
+            r.seed,
+            r.collection_env_steps_per_s
+                .map_or("-".into(), |c| format!("{c:.0}")),
+            opt(r.collection_to_floor, false),
+            opt(r.act_share, true)
+        );
+    }
     if rows.iter().any(|r| !r.falls_by_tile_kind.is_empty()) {
         println!();
         println!("falls by tile kind, mean of the {TILE_KIND_ROWS} iterations up to that one:");
@@ -579,8 +641,9 @@ pub fn run(cmd: BenchCommand) -> Result<i32> {
             seeds,
             first_seed,
             out,
+            policy,
             json,
-        } => bench_walk(source, seeds, first_seed, out, json),
+        } => bench_walk(source, seeds, first_seed, out, &policy, json),
         BenchCommand::Env {
             variants,
             envs,

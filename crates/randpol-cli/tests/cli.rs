@@ -437,6 +437,10 @@ fn bench_env_measures_the_standing_and_the_walking_floor() {
 fn bench_walk_reports_seeds_that_ran_out_of_budget() {
     let dir = common::temp_dir("walk");
     let out = dir.join("walk");
+    let policy = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../assets/policies/go2-flat-randpol/exported"
+    );
     let args = [
         "bench",
         "walk",
@@ -446,6 +450,8 @@ fn bench_walk_reports_seeds_that_ran_out_of_budget() {
         "2",
         "--out",
         out.to_str().unwrap(),
+        "--policy",
+        policy,
         "--set",
         "task.num_envs=8",
         "--set",
@@ -475,6 +481,38 @@ fn bench_walk_reports_seeds_that_ran_out_of_budget() {
     assert_eq!(v["walked"], 0);
     assert_eq!(v["seeds"].as_array().unwrap().len(), 2);
     assert!(v["median_env_steps"].is_null());
+    // Collection against the walking floor of the runs' own 8 envs.
+    let floor = v["walking_floor"]["env_steps_per_s"].as_f64().unwrap();
+    assert!(floor > 0.0, "{v}");
+    let seed = &v["seeds"][0];
+    let collection = seed["collection_env_steps_per_s"].as_f64().unwrap();
+    let ratio = seed["collection_to_floor"].as_f64().unwrap();
+    assert!((ratio - collection / floor).abs() < 1e-9 * ratio, "{v}");
+    let act = seed["act_share"].as_f64().unwrap();
+    assert!(act > 0.0 && act < 1.0, "{v}");
+    assert!(
+        stdout.contains("collection against the walking floor"),
+        "{stdout}"
+    );
+    let (ok, _, err) = randpol(&[
+        "bench",
+        "walk",
+        "--preset",
+        "go2-flat-randpol",
+        "--policy",
+        "/nonexistent",
+        "--out",
+        dir.join("no-policy").to_str().unwrap(),
+    ]);
+    assert!(!ok);
+    assert!(
+        err.contains("--policy") && err.contains("/nonexistent"),
+        "{err}"
+    );
+    assert!(
+        !dir.join("no-policy").exists(),
+        "trained before the policy failed"
+    );
     let (ok, stdout, err) = randpol(&args);
     assert!(ok, "{err}");
     assert!(stdout.contains("already finished"), "{stdout}");
