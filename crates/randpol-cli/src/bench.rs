@@ -156,7 +156,7 @@ pub struct WalkRow {
     pub track_lin_vel_xy: Option<f64>,
     pub falls: Option<f64>,
     /// Rough variant: each tile kind's falls (`Terrain/falls_<kind>`),
-    /// the mean of the last 20 iterations up to that one.
+    /// the mean of the [`LAST_ROWS`] iterations up to that one.
     pub falls_by_tile_kind: Vec<(String, f64)>,
     /// Collection's env steps per second, over the same iterations.
     pub collection_env_steps_per_s: Option<f64>,
@@ -167,8 +167,15 @@ pub struct WalkRow {
     pub act_share: Option<f64>,
 }
 
-/// Iterations averaged for [`WalkRow::falls_by_tile_kind`].
-const TILE_KIND_ROWS: usize = 20;
+/// Iterations averaged for [`WalkRow`]'s falls by tile kind and
+/// collection figures.
+const LAST_ROWS: usize = 20;
+
+/// Env steps per timed block of a floor measurement on `envs` envs and
+/// `threads` workers: about 0.5 s of physics at ~8k env steps/s per thread.
+fn floor_block_steps(envs: usize, threads: usize) -> usize {
+    (4096 * threads / envs.max(1)).clamp(1, 64)
+}
 
 /// The median of `v` (the mean of the middle two for an even count).
 fn median(mut v: Vec<f64>) -> Option<f64> {
@@ -201,10 +208,9 @@ fn bench_walk(
         .name()
         .ok_or_else(|| anyhow::anyhow!("bench walk needs --preset or --config"))?;
     let cfg = source.load(&[])?;
-    let Some(criterion) = WalkingCriterion::for_task(&cfg.task) else {
-        anyhow::bail!("bench walk: the walking criterion is defined for the Go2 tasks only");
-    };
-    let crate::tasks::TaskConfig::Go2(task) = &cfg.task else {
+    let (Some(criterion), crate::tasks::TaskConfig::Go2(task)) =
+        (WalkingCriterion::for_task(&cfg.task), &cfg.task)
+    else {
         anyhow::bail!("bench walk: the walking criterion is defined for the Go2 tasks only");
     };
     // Loaded before training, so a wrong --policy fails at once.
@@ -224,6 +230,20 @@ fn bench_walk(
     if code != 0 {
         return Ok(code);
     }
+    // The floor of the runs' own env count, threads, terrain and friction,
+    // measured after training so that nothing else runs beside it.
+    let threads = if task.threads == 0 {
+        rayon::current_num_threads()
+    } else {
+        task.threads
+    };
+    let floor = randpol_go2::bench::measure_walking(
+        task,
+        floor_block_steps(task.num_envs, threads),
+        5,
+        &mut |o, a| floor_policy.act(o, a),
+    )
+    .map_err(anyhow::Error::msg)?;
     let mut rows = Vec::new();
     for seed in first_seed..first_seed + seeds {
         let dir = parent.join(format!("{name}-s{seed}"));
@@ -239,23 +259,16 @@ fn bench_walk(
         };
         let at = m.row_of_iteration(iteration);
         let last = at.and_then(|i| m.last_episodes(i));
-        let falls_by_tile_kind = at
-            .map(|i| {
-                randpol_terrain::TileKind::ALL
-                    .iter()
-                    .filter_map(|k| {
-                        let key = randpol_go2::log_keys::terrain_falls(*k);
-                        m.mean_of_rows(&key, i.saturating_sub(TILE_KIND_ROWS - 1)..=i)
-                            .map(|f| (k.name().to_string(), f))
-                    })
-                    .collect()
+        let window = at.map(|i| i.saturating_sub(LAST_ROWS - 1)..=i);
+        let mean = |key: &str| window.clone().and_then(|w| m.mean_of_rows(key, w));
+        let falls_by_tile_kind = randpol_terrain::TileKind::ALL
+            .iter()
+            .filter_map(|&k| {
+                mean(&randpol_go2::log_keys::terrain_falls(k)).map(|f| (k.name().to_string(), f))
             })
-            .unwrap_or_default();
-        let window = at.map(|i| i.saturating_sub(TILE_KIND_ROWS - 1)..=i);
-        let collection = window
-            .clone()
-            .and_then(|w| m.mean_of_rows(PERF_COLLECTION_TIME, w));
-        let act = window.and_then(|w| m.mean_of_rows(PERF_ACT_TIME, w));
+            .collect();
+        let collection_time = mean(PERF_COLLECTION_TIME);
+        let collection = collection_time.map(|c| steps_per_iteration / c);
         rows.push(WalkRow {
             seed,
             run_dir: dir,
@@ -267,22 +280,10 @@ fn bench_walk(
             track_lin_vel_xy: last.map(|l| l.track_lin_vel_xy),
             falls: last.map(|l| l.falls),
             falls_by_tile_kind,
-            collection_env_steps_per_s: collection.map(|c| steps_per_iteration / c),
-            collection_to_floor: None,
-            act_share: collection.zip(act).map(|(c, a)| a / c),
+            collection_env_steps_per_s: collection,
+            collection_to_floor: collection.map(|c| c / floor.floor_env_steps_per_s),
+            act_share: mean(PERF_ACT_TIME).zip(collection_time).map(|(a, c)| a / c),
         });
-    }
-    // The floor of the runs' own env count, threads, terrain and friction,
-    // measured after training so that nothing else runs beside it.
-    let floor_steps = (4096 * rayon::current_num_threads() / task.num_envs).clamp(1, 64);
-    let floor = randpol_go2::bench::measure_walking(task, floor_steps, 5, &mut |o, a| {
-        floor_policy.act(o, a)
-    })
-    .map_err(anyhow::Error::msg)?;
-    for r in &mut rows {
-        r.collection_to_floor = r
-            .collection_env_steps_per_s
-            .map(|c| c / floor.floor_env_steps_per_s);
     }
     let walked: Vec<&WalkRow> = rows.iter().filter(|r| r.walked).collect();
     let all_walked = walked.len() == rows.len();
@@ -371,7 +372,7 @@ fn bench_walk(
     );
     println!();
     println!(
-        "collection against the walking floor ({:.0} env steps/s: physics alone under {}'s actions), mean of the {TILE_KIND_ROWS} iterations up to that one:",
+        "collection against the walking floor ({:.0} env steps/s: physics alone under {}'s actions), mean of the {LAST_ROWS} iterations up to that one:",
         floor.floor_env_steps_per_s,
         policy.display()
     );
@@ -387,7 +388,7 @@ fn bench_walk(
     }
     if rows.iter().any(|r| !r.falls_by_tile_kind.is_empty()) {
         println!();
-        println!("falls by tile kind, mean of the {TILE_KIND_ROWS} iterations up to that one:");
+        println!("falls by tile kind, mean of the {LAST_ROWS} iterations up to that one:");
         for r in &rows {
             let parts: Vec<String> = r
                 .falls_by_tile_kind
@@ -503,11 +504,10 @@ fn bench_env(
                     joint_frictionloss: fl,
                     ..Default::default()
                 };
-                // About 0.5 s of physics per block at ~8k env steps/s per thread.
                 let steps = if steps > 0 {
                     steps
                 } else {
-                    (4096 * t / n).clamp(1, 64)
+                    floor_block_steps(n, t)
                 };
                 for a in actions {
                     let r = match (a.as_str(), exported.as_mut()) {
