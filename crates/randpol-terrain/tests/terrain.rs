@@ -702,3 +702,14 @@ fn a_crop_keeps_every_sample_where_it_was() {
     );
     assert!((a - b).abs() < 1e-9, "{a} vs {b}");
 }
+
+/// `TileKind::name` (the log keys' spelling) is serde's spelling in configs.
+#[test]
+fn tile_kind_names_are_their_serde_names() {
+    for kind in TileKind::ALL {
+        assert_eq!(
+            serde_json::to_string(&kind).unwrap(),
+            format!("\"{}\"", kind.name())
+        );
+    }
+}
