@@ -17,6 +17,7 @@ RUN_DIR ?= runs/main-$(STAMP)
 # MPI training (Open MPI, libclang: scripts/setup-mpi.sh).
 setup:
 	./scripts/setup-mujoco.sh
+	./scripts/setup-go2-model.sh
 	./scripts/setup-fonts.sh
 	./scripts/setup-cyclonedds.sh
 	./scripts/setup-cyclonedds-c.sh
