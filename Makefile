@@ -21,6 +21,7 @@ setup:
 	./scripts/setup-fonts.sh
 	./scripts/setup-cyclonedds.sh
 	./scripts/setup-cyclonedds-c.sh
+	./scripts/setup-unitree-sdk.sh
 	./scripts/setup-render.sh
 	./scripts/setup-mpi.sh
 
