@@ -22,7 +22,7 @@ OUT = sys.argv[1]
 
 TYPES = [
     u.MotorCmd_, u.BmsCmd_, u.LowCmd_, u.IMUState_, u.MotorState_,
-    u.BmsState_, u.LowState_, u.WirelessController_, u.SportModeState_,
+    u.BmsState_, u.LowState_, u.WirelessController_, u.PathPoint_, u.SportModeState_,
 ]
 
 

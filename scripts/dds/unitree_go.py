@@ -146,6 +146,18 @@ class TimeSpec_(IdlStruct, typename=MODULE + "TimeSpec_"):
 
 @dataclass
 @final
+class PathPoint_(IdlStruct, typename=MODULE + "PathPoint_"):
+    t_from_start: t.float32
+    x: t.float32
+    y: t.float32
+    yaw: t.float32
+    vx: t.float32
+    vy: t.float32
+    vyaw: t.float32
+
+
+@dataclass
+@final
 class SportModeState_(IdlStruct, typename=MODULE + "SportModeState_"):
     stamp: TimeSpec_
     error_code: t.uint32
@@ -162,6 +174,7 @@ class SportModeState_(IdlStruct, typename=MODULE + "SportModeState_"):
     foot_force: t.array[t.int16, 4]
     foot_position_body: t.array[t.float32, 12]
     foot_speed_body: t.array[t.float32, 12]
+    path_point: t.array[PathPoint_, 10]
 
 
 # ---- Walking the declarations --------------------------------------------

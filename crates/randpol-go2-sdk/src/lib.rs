@@ -30,9 +30,10 @@
 //! Not confirmed by any primary source yet, and to be settled by a test
 //! against a real Cyclone DDS peer: the byte offsets and sizes as a
 //! Cyclone peer produces them (computed here from the rules, not compared
-//! with captured bytes), the `SportModeState` layout (from the ROS 2 file
-//! only), what the robot does with a bad CRC, what motor mode 0 means,
-//! and what `BmsCmd::off = 0xA5` does.
+//! with captured bytes), what the robot does with a bad CRC, what motor
+//! mode 0 means, and what `BmsCmd::off = 0xA5` does. The `SportModeState`
+//! layout is that of Unitree's SDK2 IDL, checked against Unitree's Python
+//! SDK classes on Cyclone DDS 0.10.2 (crates/randpol-dds/tests/).
 //!
 //! ```
 //! use randpol_go2_sdk::{LowCmd, LowState, Message};
@@ -66,7 +67,7 @@ pub use error::{DecodeError, EncodeError};
 pub use gamepad::{Buttons, Gamepad};
 pub use msg::{
     BmsCmd, BmsState, ImuState, LowCmd, LowState, Message, MotorCmd, MotorState, NUM_MOTORS,
-    SportModeState, TimeSpec, WirelessController,
+    NUM_PATH_POINTS, PathPoint, SportModeState, TimeSpec, WirelessController,
 };
 pub use transport::{Sample, SampleReader, SampleWriter, Taken, Transport, TransportError};
 

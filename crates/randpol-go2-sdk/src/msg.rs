@@ -242,10 +242,31 @@ wire_struct! {
 }
 
 wire_struct! {
+    /// One point of the sport mode's planned path inside
+    /// [`SportModeState`] (`unitree_go::msg::dds_::PathPoint_`).
+    #[derive(Copy)]
+    pub struct PathPoint {
+        /// Time from now at which the body should be here (s).
+        pub t_from_start: f32,
+        pub x: f32,
+        pub y: f32,
+        pub yaw: f32,
+        pub vx: f32,
+        pub vy: f32,
+        pub vyaw: f32,
+    }
+}
+
+/// Number of [`PathPoint`]s at the end of [`SportModeState`].
+pub const NUM_PATH_POINTS: usize = 10;
+
+wire_struct! {
     /// The sport-mode (high-level) state on [`crate::TOPIC_SPORTMODESTATE`].
-    /// The layout follows Unitree's ROS 2 `SportModeState.msg`; no SDK
-    /// header was checked for it. unitree_mujoco fills only `position` and
-    /// `velocity` (of the IMU site, world frame).
+    /// The layout is that of Unitree's SDK2 IDL (its C++ header and its
+    /// Python class), which ends in `path_point`; some ROS 2
+    /// `SportModeState.msg` copies stop before it, and Unitree's readers
+    /// drop a sample of that shorter shape. unitree_mujoco fills only
+    /// `position` and `velocity` (of the IMU site, world frame).
     pub struct SportModeState {
         pub stamp: TimeSpec,
         pub error_code: u32,
@@ -264,6 +285,8 @@ wire_struct! {
         pub foot_force: [i16; 4],
         pub foot_position_body: [f32; 12],
         pub foot_speed_body: [f32; 12],
+        /// The planned path (zero outside Unitree's sport mode).
+        pub path_point: [PathPoint; NUM_PATH_POINTS],
     }
 }
 
@@ -277,6 +300,8 @@ message! {
     LowState => "unitree_go::msg::dds_::LowState_",
     WirelessController => "unitree_go::msg::dds_::WirelessController_",
     SportModeState => "unitree_go::msg::dds_::SportModeState_",
+    PathPoint => "unitree_go::msg::dds_::PathPoint_",
+    TimeSpec => "unitree_go::msg::dds_::TimeSpec_",
 }
 
 impl MotorCmd {

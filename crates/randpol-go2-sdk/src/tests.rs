@@ -130,13 +130,21 @@ fn wireless_controller_is_18_cdr_bytes_and_20_in_c() {
 }
 
 #[test]
-fn sport_mode_state_is_232_cdr_bytes_and_236_in_c() {
-    // UNCONFIRMED: the layout is taken from Unitree's ROS 2
-    // SportModeState.msg only (no SDK header or captured sample was
-    // compared), and these two sizes are this crate's own computation.
-    // The Cyclone DDS golden test decides.
-    assert_eq!(SportModeState::CDR_SIZE, 232);
-    assert_eq!(SportModeState::C_SIZE, 236);
+fn sport_mode_state_is_512_cdr_bytes_516_with_the_header_and_in_c() {
+    // Unitree's SDK2 IDL: 232 bytes up to foot_speed_body (4-aligned
+    // throughout, so CDR and C agree after the 8-byte stamp and the u8/f32
+    // pairs), then path_point[10] of 7 floats = 280 bytes. Unitree's
+    // Python SDK serializes a zero SportModeState_ to 516 bytes.
+    assert_eq!(PathPoint::CDR_SIZE, 28);
+    assert_eq!(PathPoint::C_SIZE, 28);
+    assert_eq!(SportModeState::CDR_SIZE, 232 + 280);
+    assert_eq!(SportModeState::ENCODED_LEN, 516);
+    assert_eq!(SportModeState::C_SIZE, 516);
+    let at = |mark: fn(&mut SportModeState)| cdr_offset(mark);
+    assert_eq!(at(|m| m.foot_speed_body[11] = MARK_F32), 228);
+    assert_eq!(at(|m| m.path_point[0].t_from_start = MARK_F32), 232);
+    assert_eq!(at(|m| m.path_point[1].t_from_start = MARK_F32), 260);
+    assert_eq!(at(|m| m.path_point[9].vyaw = MARK_F32), 508);
 }
 
 #[test]
@@ -155,6 +163,7 @@ fn encode_writes_exactly_encoded_len_bytes_for_every_message() {
     check::<LowState>();
     check::<WirelessController>();
     check::<SportModeState>();
+    check::<PathPoint>();
 }
 
 // ---------------------------------------------------------------- offsets
@@ -283,6 +292,7 @@ fn every_message_survives_a_decode_encode_round_trip() {
     round_trip::<LowState>();
     round_trip::<WirelessController>();
     round_trip::<SportModeState>();
+    round_trip::<PathPoint>();
 }
 
 #[test]
