@@ -207,6 +207,40 @@ pub struct RandomizationConfig {
     pub push: bool,
     pub push_interval_s: Range,
     pub push_velocity_range: Range,
+    /// What the real Go2's actuators may differ in (docs/task.md, "Actuator
+    /// randomization"); all off by default, so every preset written before
+    /// them reproduces. The three joint properties are model fields, drawn
+    /// per bucket (from a stream of their own, so turning them on leaves
+    /// the friction, restitution and mass draws as they were).
+    /// Viscous damping of each leg joint (N m s / rad), MuJoCo's
+    /// `dof_damping`: unitree_mujoco's Go2 has 0.1, MuJoCo Menagerie's 2.0.
+    pub joint_damping: bool,
+    pub joint_damping_range: Range,
+    /// Dry friction of each leg joint (N m), MuJoCo's `frictionloss`, in
+    /// place of `task.joint_frictionloss`.
+    pub joint_friction: bool,
+    pub joint_friction_range: Range,
+    /// Reflected rotor inertia of each leg joint (kg m^2), MuJoCo's
+    /// `dof_armature`.
+    pub armature: bool,
+    pub armature_range: Range,
+    /// The rest are drawn per env at every reset, from the env's stream.
+    /// A factor on `task.kp` for the episode.
+    pub kp_scale: bool,
+    pub kp_scale_range: Range,
+    /// A factor on `task.kd` for the episode.
+    pub kd_scale: bool,
+    pub kd_scale_range: Range,
+    /// A factor on every torque limit (the motor limits and, where it is
+    /// on, the torque-speed curve): a warm motor or a sagging battery gives
+    /// less than the rated torque.
+    pub torque_limit: bool,
+    pub torque_limit_scale_range: Range,
+    /// Delay (s) before a policy step's joint targets reach the motors,
+    /// rounded to whole physics steps; the first steps of each policy step
+    /// keep applying the previous targets. At most one policy step.
+    pub action_latency: bool,
+    pub action_latency_s: Range,
 }
 
 impl Default for RandomizationConfig {
@@ -227,6 +261,20 @@ impl Default for RandomizationConfig {
             push: true,
             push_interval_s: [5.0, 10.0],
             push_velocity_range: [-0.5, 0.5],
+            joint_damping: false,
+            joint_damping_range: [0.1, 2.0],
+            joint_friction: false,
+            joint_friction_range: [0.0, 0.3],
+            armature: false,
+            armature_range: [0.005, 0.02],
+            kp_scale: false,
+            kp_scale_range: [0.8, 1.2],
+            kd_scale: false,
+            kd_scale_range: [0.8, 1.2],
+            torque_limit: false,
+            torque_limit_scale_range: [0.8, 1.0],
+            action_latency: false,
+            action_latency_s: [0.0, 0.02],
         }
     }
 }
@@ -247,11 +295,29 @@ impl RandomizationConfig {
         self.reset_pose = false;
         self.reset_joint_vel = false;
         self.push = false;
+        self.joint_damping = false;
+        self.joint_friction = false;
+        self.armature = false;
+        self.kp_scale = false;
+        self.kd_scale = false;
+        self.torque_limit = false;
+        self.action_latency = false;
     }
 
     /// Whether any randomized quantity lives in the model (needs buckets).
     pub fn touches_model(&self) -> bool {
-        self.friction || self.restitution || self.base_mass
+        self.friction || self.restitution || self.base_mass || self.touches_joints()
+    }
+
+    /// Whether a leg joint's model property is drawn per bucket.
+    pub fn touches_joints(&self) -> bool {
+        self.joint_damping || self.joint_friction || self.armature
+    }
+
+    /// The action latency's range in whole physics steps of `physics_dt`.
+    pub fn latency_steps(&self, physics_dt: f64) -> [usize; 2] {
+        self.action_latency_s
+            .map(|s| (s / physics_dt).round().max(0.0) as usize)
     }
 }
 
@@ -400,6 +466,39 @@ impl Go2TaskConfig {
             return Err("go2 config: randomization.push_interval_s must be positive".into());
         }
         range("randomization.push_velocity_range", r.push_velocity_range)?;
+        for (key, rg) in [
+            ("joint_damping_range", r.joint_damping_range),
+            ("joint_friction_range", r.joint_friction_range),
+            ("armature_range", r.armature_range),
+            ("kp_scale_range", r.kp_scale_range),
+            ("kd_scale_range", r.kd_scale_range),
+            ("action_latency_s", r.action_latency_s),
+        ] {
+            let key = format!("randomization.{key}");
+            range(&key, rg)?;
+            if rg[0] < 0.0 {
+                return Err(format!("go2 config: {key} must be >= 0, got {rg:?}"));
+            }
+        }
+        range(
+            "randomization.torque_limit_scale_range",
+            r.torque_limit_scale_range,
+        )?;
+        if r.torque_limit_scale_range[0] <= 0.0 {
+            return Err(format!(
+                "go2 config: randomization.torque_limit_scale_range must be positive, got {:?}",
+                r.torque_limit_scale_range
+            ));
+        }
+        // The delay line holds one policy step of targets.
+        let max_latency = r.latency_steps(self.physics_dt)[1];
+        if r.action_latency && max_latency > self.decimation {
+            return Err(format!(
+                "go2 config: randomization.action_latency_s {:?} reaches {max_latency} physics \
+                 steps of {} s, more than one policy step (decimation = {})",
+                r.action_latency_s, self.physics_dt, self.decimation
+            ));
+        }
         if self.variant == TaskVariant::Rough {
             self.terrain
                 .validate()

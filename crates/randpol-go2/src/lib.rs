@@ -31,6 +31,8 @@ pub use model::{
 pub use mujoco_rs;
 
 #[cfg(test)]
+mod actuator_randomization_tests;
+#[cfg(test)]
 mod rough_tests;
 #[cfg(test)]
 mod task_tests;

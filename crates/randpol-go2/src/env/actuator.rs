@@ -78,10 +78,27 @@ impl PdActuator {
     /// exactly as training limits it.
     #[inline]
     pub fn clip(&self, joint: usize, tau: f64, qd: f64) -> f64 {
+        self.clip_scaled(joint, tau, qd, 1.0)
+    }
+
+    /// [`PdActuator::clip`] with every limit multiplied by `limit_scale`
+    /// (the torque-limit randomization; 1 leaves the limits exact).
+    #[inline]
+    pub fn clip_scaled(&self, joint: usize, tau: f64, qd: f64, limit_scale: f64) -> f64 {
         let mut lim = TORQUE_LIMITS[joint];
         if self.torque_speed_curve {
             lim = lim.min(torque_speed_limit(tau, qd));
         }
+        let lim = lim * limit_scale;
         tau.clamp(-lim, lim)
+    }
+
+    /// This actuator with its gains multiplied by `kp_scale` and `kd_scale`.
+    pub fn scaled(&self, kp_scale: f64, kd_scale: f64) -> Self {
+        Self {
+            kp: self.kp * kp_scale,
+            kd: self.kd * kd_scale,
+            ..*self
+        }
     }
 }

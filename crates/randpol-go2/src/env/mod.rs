@@ -120,7 +120,7 @@ pub use observations::{
     OBS_CLIP, OBS_COMMAND, OBS_DIM, OBS_GRAVITY, OBS_JOINT_POS, OBS_JOINT_VEL, OBS_LAST_ACTION,
     TORQUE_SCALE, rotate_inverse,
 };
-pub use randomization::{BucketParams, restitution_to_dampratio};
+pub use randomization::{ActuatorDraw, BucketParams, restitution_to_dampratio};
 pub use terminations::{TERMINATION_NAMES, TILT_LIMIT, Termination, Terminations};
 pub use terrain::{hfield_model, terrain_model};
 
@@ -226,6 +226,8 @@ struct EnvSlot {
     elapsed: u32,
     standing: bool,
     scalars: EnvScalars,
+    /// The episode's actuator draw and its delay line.
+    actuator: ActuatorDraw,
     out: StepOutcome,
     /// This env's share of the step timings since the last drain (not
     /// state: a resume starts them at zero).
@@ -326,6 +328,7 @@ impl Go2VecEnv {
                 elapsed: 0,
                 standing: false,
                 scalars: EnvScalars::default(),
+                actuator: ActuatorDraw::default(),
                 out: StepOutcome::default(),
                 work: StepWork::default(),
             })

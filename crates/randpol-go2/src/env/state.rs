@@ -6,6 +6,7 @@ use randpol_core::env::SavedStepBuffers;
 use randpol_terrain::TerrainCurriculum;
 use serde::{Deserialize, Serialize};
 
+use super::randomization::ActuatorDraw;
 use super::{
     BucketParams, CRITIC_OBS_DIM, CommandRanges, EnvScalars, Go2VecEnv, Logs, OBS_DIM, StepOutcome,
 };
@@ -94,20 +95,42 @@ impl EnvScalars {
 }
 
 impl BucketParams {
-    fn to_bits(self) -> [u64; 3] {
+    fn to_bits(self) -> Vec<u64> {
         [
-            self.friction.to_bits(),
-            self.restitution.to_bits(),
-            self.base_mass_add.to_bits(),
+            self.friction,
+            self.restitution,
+            self.base_mass_add,
+            self.joint_damping,
+            self.joint_frictionloss,
+            self.armature,
         ]
+        .iter()
+        .map(|x| x.to_bits())
+        .collect()
     }
 
-    fn from_bits(b: [u64; 3]) -> Self {
-        Self {
-            friction: f64::from_bits(b[0]),
-            restitution: f64::from_bits(b[1]),
-            base_mass_add: f64::from_bits(b[2]),
-        }
+    /// Six values, or the first three of a state written before the joint
+    /// properties were drawn (the joints then keep the model's `nominal`
+    /// damping, dry friction and armature).
+    fn from_bits(b: &[u64], nominal: [f64; 3]) -> Result<Self, String> {
+        let v: Vec<f64> = b.iter().map(|&x| f64::from_bits(x)).collect();
+        let joints = match v.len() {
+            3 => nominal,
+            6 => [v[3], v[4], v[5]],
+            n => {
+                return Err(format!(
+                    "go2: a saved model bucket has {n} values, expected 6 (or 3)"
+                ));
+            }
+        };
+        Ok(Self {
+            friction: v[0],
+            restitution: v[1],
+            base_mass_add: v[2],
+            joint_damping: joints[0],
+            joint_frictionloss: joints[1],
+            armature: joints[2],
+        })
     }
 }
 
@@ -118,7 +141,7 @@ impl BucketParams {
 struct SavedState {
     format: String,
     num_envs: usize,
-    buckets: Vec<[u64; 3]>,
+    buckets: Vec<Vec<u64>>,
     ranges: [u64; 4],
     common_step: u64,
     curriculum_pending: bool,
@@ -139,6 +162,10 @@ struct SavedEnv {
     elapsed: u32,
     standing: bool,
     scalars: Vec<u64>,
+    /// The episode's actuator draw and delay line; absent in states written
+    /// before they existed (the nominal actuator then).
+    #[serde(default)]
+    actuator: Option<Vec<u64>>,
 }
 
 /// [`VecEnv::save_state`](randpol_core::env::VecEnv::save_state) of `env`.
@@ -161,6 +188,13 @@ pub(super) fn save(env: &Go2VecEnv) -> serde_json::Value {
                 elapsed: slot.elapsed,
                 standing: slot.standing,
                 scalars,
+                actuator: Some(
+                    slot.actuator
+                        .to_f64s()
+                        .iter()
+                        .map(|x| x.to_bits())
+                        .collect(),
+                ),
             }
         })
         .collect();
@@ -207,7 +241,11 @@ pub(super) fn load(env: &mut Go2VecEnv, state: &serde_json::Value) -> Result<(),
     let mj_len = env.base_model.state_size(MJ_STATE_SPEC);
     let nsc = EnvScalars::num_f64();
     for (i, e) in s.envs.iter().enumerate() {
-        if e.mujoco.len() != mj_len || e.scalars.len() != nsc {
+        let actuator_ok = e
+            .actuator
+            .as_ref()
+            .is_none_or(|a| a.len() == ActuatorDraw::NUM_F64);
+        if e.mujoco.len() != mj_len || e.scalars.len() != nsc || !actuator_ok {
             return Err(format!("go2: saved state of env {i} has the wrong size"));
         }
     }
@@ -229,12 +267,13 @@ pub(super) fn load(env: &mut Go2VecEnv, state: &serde_json::Value) -> Result<(),
             return Err("go2: the saved state is of the rough variant, this env is flat".into());
         }
     }
-    env.install_buckets(
-        s.buckets
-            .iter()
-            .map(|&b| BucketParams::from_bits(b))
-            .collect(),
-    )?;
+    let nominal = env.nominal_joint_params();
+    let buckets = s
+        .buckets
+        .iter()
+        .map(|b| BucketParams::from_bits(b, nominal))
+        .collect::<Result<Vec<_>, _>>()?;
+    env.install_buckets(buckets)?;
     let mut buf = vec![0.0; mj_len];
     for (slot, e) in env.envs.iter_mut().zip(s.envs) {
         for (b, x) in buf.iter_mut().zip(&e.mujoco) {
@@ -249,6 +288,13 @@ pub(super) fn load(env: &mut Go2VecEnv, state: &serde_json::Value) -> Result<(),
         let mut it = e.scalars.iter();
         slot.scalars
             .visit(&mut |x| *x = f64::from_bits(*it.next().expect("length checked")));
+        slot.actuator = match &e.actuator {
+            Some(a) => {
+                let v: [f64; ActuatorDraw::NUM_F64] = std::array::from_fn(|k| f64::from_bits(a[k]));
+                ActuatorDraw::from_f64s(&v)
+            }
+            None => ActuatorDraw::default(),
+        };
         slot.out = StepOutcome::default();
     }
     env.ranges = CommandRanges {

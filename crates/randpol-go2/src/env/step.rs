@@ -30,15 +30,24 @@ pub(super) fn physics_step(slot: &mut EnvSlot, c: &Consts, action: &[f32]) {
     let mut history = ContactHistory::default();
     let dec = c.cfg.decimation;
     let d = &mut slot.data;
+    let draw = slot.actuator;
+    let pd = c.actuator.scaled(draw.kp_scale, draw.kd_scale);
     let mut bad = !finite;
     for k in 0..dec {
         if bad {
             break;
         }
-        for (i, &t) in target.iter().enumerate() {
+        // The action latency: the first physics steps still see the
+        // previous policy step's targets.
+        let targets = if k < draw.latency_steps {
+            &draw.prev_target
+        } else {
+            &target
+        };
+        for (i, &t) in targets.iter().enumerate() {
             let q = d.qpos()[ids.joint_qpos_adr[i]];
             let qd = d.qvel()[ids.joint_dof_adr[i]];
-            let tau = c.actuator.torque(i, t, q, qd);
+            let tau = pd.clip_scaled(i, pd.pd(t, q, qd), qd, draw.torque_limit_scale);
             slot.scalars.tau[i] = tau;
             d.ctrl_mut()[ids.actuators[i]] = tau;
         }
@@ -52,6 +61,7 @@ pub(super) fn physics_step(slot: &mut EnvSlot, c: &Consts, action: &[f32]) {
         contacts::advance_foot_timers(&mut slot.scalars, &foot_now, c.cfg.physics_dt);
     }
 
+    slot.actuator.prev_target = target;
     let physics_done = std::time::Instant::now();
     slot.work.physics += (physics_done - start).as_secs_f64();
     slot.scalars.action = act;
@@ -162,6 +172,8 @@ pub(super) fn reset_slot(slot: &mut EnvSlot, c: &Consts, ranges: &CommandRanges)
     slot.scalars.episode_error_yaw = 0.0;
     slot.scalars.episode_periods = 0.0;
     slot.scalars.push_time_left = uniform(&mut slot.rng, r.push_interval_s);
+    // Last, so that with these parts off the stream is as it always was.
+    slot.actuator = randomization::draw_actuator(&mut slot.rng, r, c.cfg.physics_dt);
 }
 
 /// Command timers, pushes and observations: the end of every env's step.
