@@ -125,7 +125,7 @@ fn sim_lockstep<P: Policy>(deploy: &DeployConfig, policy: P, step_ms: u32) -> Ve
     let opts = SimOptions {
         torque_speed_curve: true,
         start: randpol_sim::StartPose::Lying,
-        physics_step_ms: step_ms,
+        physics_step_ms: Some(step_ms),
         ..SimOptions::default()
     };
     let mut sim = SimRobot::new(opts).unwrap();

@@ -93,8 +93,10 @@ pub mod robot;
 pub use bridge::{BaseSample, BridgeConfig, BridgeReport, run_bridge};
 pub use command_queue::LegCommand;
 pub use gamepad_script::{DEFAULT_HOLD_S, GamepadEvent, GamepadScript};
-pub use model::{DEFAULT_PHYSICS_STEP_MS, sim_xml};
-pub use options::{MAX_LATENCY_MS, Payload, SensorNoise, SimOptions, StartPose, Terrain};
+pub use model::{DEFAULT_PHYSICS_STEP_MS, SimIds, sim_xml};
+pub use options::{
+    MAX_KP_SCALE, MAX_LATENCY_MS, Payload, Push, SensorNoise, SimOptions, StartPose, Terrain,
+};
 pub use pacer::{PaceTick, Pacer};
 pub use protocol::{Protocol, ProtocolTable, SegmentScore};
 pub use robot::{SimData, SimRobot, SimStats, rpy};

@@ -12,6 +12,22 @@ use serde::{Deserialize, Serialize};
 /// past anything a network between a controller and a robot would add.
 pub const MAX_LATENCY_MS: u32 = 1000;
 
+/// Largest `kp_scale` accepted: twice the commanded gain is already far
+/// past any motor's calibration error, and a typo (20 for 1.2) would
+/// otherwise make a stiff, possibly unstable robot without a word.
+pub const MAX_KP_SCALE: f64 = 2.0;
+
+/// Why `ms` cannot be the physics step, if it cannot: the bridge ticks
+/// every millisecond and records every 20, so a step must be whole
+/// milliseconds dividing 20.
+pub(crate) fn check_step_ms(ms: u32) -> Result<(), String> {
+    if (1..=10).contains(&ms) && 20 % ms == 0 {
+        Ok(())
+    } else {
+        Err("must be 1, 2, 4, 5 or 10".into())
+    }
+}
+
 /// How the robot shifts from the nominal one, and the seed of its noise.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -37,12 +53,41 @@ pub struct SimOptions {
     /// reference presets turn it on; the task's default is off). The motor
     /// limits (23.7 / 45.43 N m) apply either way.
     pub torque_speed_curve: bool,
-    /// The physics step (ms). 1, the default, steps with every `LowState`
-    /// at the bridge's 1 kHz; 2 is unitree_mujoco's C++ simulator (MuJoCo's
+    /// The physics step (ms). 1 steps with every `LowState` at the
+    /// bridge's 1 kHz; 2 is unitree_mujoco's C++ simulator (MuJoCo's
     /// default step), 5 its Python one and training's. Between physics
     /// steps the bridge publishes the same state again. Must divide 20 (the
-    /// 50 Hz record) and be at most 10.
-    pub physics_step_ms: u32,
+    /// 50 Hz record) and be at most 10. `None`: 1 ms on the project's
+    /// model, the file's own `timestep` with `model`.
+    pub physics_step_ms: Option<u32>,
+    /// A Go2 MJCF of the user's own (unitree_mujoco's, MuJoCo Menagerie's)
+    /// in place of the project's model; see [`crate::model`] for what it
+    /// must hold and what is added to it. `None`: the project's Go2.
+    pub model: Option<std::path::PathBuf>,
+    /// Viscous damping of the 12 leg joints (N m s/rad), replacing the
+    /// model's (0.1 in the project's, 2 in Menagerie's). `None` keeps it.
+    pub joint_damping: Option<f64>,
+    /// Dry friction of the 12 leg joints (N m, MuJoCo's `frictionloss`),
+    /// replacing the model's (0.2 in both). `None` keeps it.
+    pub joint_frictionloss: Option<f64>,
+    /// Factor on the `kp` of every `LowCmd` the motors apply: the robot's
+    /// position gain off from what the controller asks for (1: as asked).
+    pub kp_scale: f64,
+    /// One sideways (or any) kick of the base's velocity.
+    pub push: Option<Push>,
+}
+
+/// A change of the base's linear velocity, applied once between two
+/// physics steps, as a shove would in a few milliseconds.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Push {
+    /// When (s after the first command the robot received: the clock a
+    /// gamepad script and a protocol run on).
+    pub at_s: f64,
+    /// The change (m/s, base frame at that instant: x forward, y left, z
+    /// up), added to the base's linear velocity.
+    pub velocity: [f64; 3],
 }
 
 impl Default for SimOptions {
@@ -56,7 +101,12 @@ impl Default for SimOptions {
             payload: Payload::default(),
             terrain: Terrain::Flat,
             torque_speed_curve: false,
-            physics_step_ms: crate::model::DEFAULT_PHYSICS_STEP_MS,
+            physics_step_ms: None,
+            model: None,
+            joint_damping: None,
+            joint_frictionloss: None,
+            kp_scale: 1.0,
+            push: None,
         }
     }
 }
@@ -153,11 +203,38 @@ impl SimOptions {
     /// Refuses values no robot has: negative or non-finite noise, mass or
     /// offset, non-positive friction, latency past [`MAX_LATENCY_MS`].
     pub fn validate(&self) -> Result<(), String> {
-        if !(1..=10).contains(&self.physics_step_ms) || 20 % self.physics_step_ms != 0 {
+        if let Some(ms) = self.physics_step_ms {
+            check_step_ms(ms).map_err(|e| format!("sim options: physics_step_ms = {ms} {e}"))?;
+        }
+        for (name, v) in [
+            ("joint_damping", self.joint_damping),
+            ("joint_frictionloss", self.joint_frictionloss),
+        ] {
+            if let Some(v) = v
+                && !(v.is_finite() && v >= 0.0)
+            {
+                return Err(format!("sim options: {name} = {v} must be finite and >= 0"));
+            }
+        }
+        if !(self.kp_scale.is_finite() && self.kp_scale > 0.0 && self.kp_scale <= MAX_KP_SCALE) {
             return Err(format!(
-                "sim options: physics_step_ms = {} must be 1, 2, 4, 5 or 10",
-                self.physics_step_ms
+                "sim options: kp_scale = {} must be > 0 and at most {MAX_KP_SCALE}",
+                self.kp_scale
             ));
+        }
+        if let Some(p) = self.push {
+            if !(p.at_s.is_finite() && p.at_s >= 0.0) {
+                return Err(format!(
+                    "sim options: push.at_s = {} must be finite and >= 0 s",
+                    p.at_s
+                ));
+            }
+            if p.velocity.iter().any(|v| !v.is_finite()) {
+                return Err(format!(
+                    "sim options: push.velocity = {:?} must be finite",
+                    p.velocity
+                ));
+            }
         }
         if self.latency_ms > MAX_LATENCY_MS {
             return Err(format!(

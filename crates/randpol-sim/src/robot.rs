@@ -17,7 +17,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 use randpol_go2::env::{CONTACT_FORCE_THRESHOLD, PdActuator, TILT_LIMIT, rotate_inverse};
 use randpol_go2::mujoco_rs::prelude::*;
-use randpol_go2::{Go2Ids, JOINT_IDS_MAP, NUM_JOINTS, NUM_LEGS};
+use randpol_go2::{DEFAULT_POSE, JOINT_IDS_MAP, NUM_JOINTS, NUM_LEGS};
 use randpol_go2_sdk::motor::NUM_LEG_MOTORS;
 use randpol_go2_sdk::{
     Gamepad, ImuState, LowCmd, LowState, MotorCmd, POS_STOP_F, SportModeState, TimeSpec, VEL_STOP_F,
@@ -25,13 +25,16 @@ use randpol_go2_sdk::{
 
 use crate::command_queue::{CommandQueue, LegCommand};
 use crate::gamepad_script::GamepadScript;
-use crate::model::{self, SensorAdr};
+use crate::model::{self, SensorAdr, SimIds};
 use crate::options::{SimOptions, StartPose};
 
 /// The crouch of [`StartPose::Lying`], per leg (hip, thigh, calf).
 const LYING_LEG: [f64; 3] = [0.0, 1.36, -2.65];
 /// How far the lowest shape starts above the floor in the lying start (m).
 const LYING_CLEARANCE: f64 = 0.002;
+/// How far the feet start above the ground in the standing start on a
+/// user's model (m): the project's `home` keyframe leaves about as much.
+const STANDING_CLEARANCE: f64 = 0.002;
 
 /// The model's data, owning its model (one robot, one model).
 pub type SimData = MjData<Box<MjModel>>;
@@ -85,6 +88,8 @@ struct Readings {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum GeomRole {
     Other,
+    /// The ground (a collision shape of the world body).
+    Ground,
     /// A foot, by SDK leg.
     Foot(usize),
     /// The trunk or a head shape: touching the ground is a fall.
@@ -102,9 +107,12 @@ enum GamepadSource {
 /// the loop that drives it.
 pub struct SimRobot {
     data: SimData,
-    ids: Go2Ids,
+    ids: SimIds,
     sensors: SensorAdr,
+    /// With `physics_step_ms` resolved to the step in use.
     opts: SimOptions,
+    step_ms: u32,
+    notes: Vec<String>,
     motors: [Motor; NUM_LEG_MOTORS],
     foot_geoms: [usize; NUM_LEGS],
     geom_role: Vec<GeomRole>,
@@ -117,6 +125,10 @@ pub struct SimRobot {
     held_finite: [bool; NUM_LEG_MOTORS],
     queue: CommandQueue,
     tick: u64,
+    /// The tick the first command arrived at: time 0 of the push (and of
+    /// the bridge's gamepad script).
+    first_command_tick: Option<u64>,
+    pushed: bool,
     stats: SimStats,
     /// Torque applied in the last step (N m), SDK order.
     tau: [f64; NUM_LEG_MOTORS],
@@ -133,9 +145,11 @@ pub struct SimRobot {
 
 impl SimRobot {
     /// The robot of `opts`, at tick 0 in its start pose, motors unpowered.
-    pub fn new(opts: SimOptions) -> Result<Self, String> {
-        let (go2, sensors) = model::build(&opts)?;
-        let ids = go2.ids.clone();
+    pub fn new(mut opts: SimOptions) -> Result<Self, String> {
+        let built = model::build(&opts)?;
+        opts.physics_step_ms = Some(built.step_ms);
+        let ids = built.ids;
+        let sensors = built.sensors;
         let motors = std::array::from_fn(|m| {
             let joint = JOINT_IDS_MAP
                 .iter()
@@ -149,20 +163,24 @@ impl SimRobot {
             }
         });
         let foot_geoms = SDK_LEG_TO_LEG.map(|l| ids.foot_geoms[l]);
-        let ngeom = usize::try_from(go2.model.ngeom()).map_err(|e| e.to_string())?;
+        let ngeom = usize::try_from(built.model.ngeom()).map_err(|e| e.to_string())?;
         let mut geom_role = vec![GeomRole::Other; ngeom];
-        geom_role[ids.trunk_geom] = GeomRole::Base;
-        for &g in &ids.head_geoms {
+        for &g in &ids.base_geoms {
             geom_role[g] = GeomRole::Base;
+        }
+        for &g in &ids.ground_geoms {
+            geom_role[g] = GeomRole::Ground;
         }
         for (l, &g) in foot_geoms.iter().enumerate() {
             geom_role[g] = GeomRole::Foot(l);
         }
-        let data = MjData::new(Box::new(go2.model));
+        let data = MjData::new(Box::new(built.model));
         let mut robot = Self {
             data,
             ids,
             sensors,
+            step_ms: built.step_ms,
+            notes: built.notes,
             motors,
             foot_geoms,
             geom_role,
@@ -175,6 +193,8 @@ impl SimRobot {
             held_finite: [true; NUM_LEG_MOTORS],
             queue: CommandQueue::new(opts.latency_ms),
             tick: 0,
+            first_command_tick: None,
+            pushed: false,
             stats: SimStats::default(),
             tau: [0.0; NUM_LEG_MOTORS],
             foot_force: [0.0; NUM_LEGS],
@@ -193,12 +213,22 @@ impl SimRobot {
     /// flight, counters and the noise stream restarted. The gamepad source
     /// stays (a script restarts with the clock).
     pub fn reset(&mut self) -> Result<(), String> {
-        self.data
-            .reset_keyframe(self.ids.home_key)
-            .map_err(|e| format!("sim: cannot reset to the home keyframe: {e:?}"))?;
-        if self.opts.start == StartPose::Lying {
-            self.lie_down();
+        match (self.ids.home_key, self.opts.start) {
+            (Some(key), StartPose::Standing) => self
+                .data
+                .reset_keyframe(key)
+                .map_err(|e| format!("sim: cannot reset to the home keyframe: {e:?}"))?,
+            (_, StartPose::Standing) => {
+                self.data.reset();
+                self.place_on_ground(|m| DEFAULT_POSE[m.joint], STANDING_CLEARANCE);
+            }
+            (_, StartPose::Lying) => {
+                self.data.reset();
+                self.place_on_ground(|m| LYING_LEG[JOINT_IDS_MAP[m.joint] % 3], LYING_CLEARANCE);
+            }
         }
+        self.first_command_tick = None;
+        self.pushed = false;
         self.held = [MotorCmd::default(); NUM_LEG_MOTORS];
         self.held_finite = [true; NUM_LEG_MOTORS];
         self.queue.clear();
@@ -211,25 +241,37 @@ impl SimRobot {
         Ok(())
     }
 
-    /// Folds the legs into the crouch and finds the lowest base height at
-    /// which nothing touches the floor (bisection on the contact test).
-    fn lie_down(&mut self) {
-        for (m, motor) in self.motors.iter().enumerate() {
-            self.data.qpos_mut()[motor.qpos] = LYING_LEG[m % 3];
+    /// Sets each leg joint to `pose(motor)`, the base level, and finds the
+    /// lowest base height at which nothing touches the ground (bisection on
+    /// the contact test), then lifts it by `clearance`.
+    fn place_on_ground(&mut self, pose: impl Fn(&Motor) -> f64, clearance: f64) {
+        for motor in &self.motors {
+            self.data.qpos_mut()[motor.qpos] = pose(motor);
         }
-        let z = self.ids.root_qpos_adr + 2;
-        let (mut touching, mut clear) = (0.0, 0.5);
+        let a = self.ids.root_qpos_adr;
+        self.data.qpos_mut()[a + 3..a + 7].copy_from_slice(&[1.0, 0.0, 0.0, 0.0]);
+        let z = a + 2;
+        let (mut touching, mut clear) = (0.0, 1.0);
         for _ in 0..40 {
             let mid = 0.5 * (touching + clear);
             self.data.qpos_mut()[z] = mid;
             self.data.forward();
-            if self.data.ncon() > 0 {
+            if self.touches_ground() {
                 touching = mid;
             } else {
                 clear = mid;
             }
         }
-        self.data.qpos_mut()[z] = clear + LYING_CLEARANCE;
+        self.data.qpos_mut()[z] = clear + clearance;
+    }
+
+    /// Whether any contact of the current state involves the ground (a
+    /// user's model may also have contacts between its own shapes).
+    fn touches_ground(&self) -> bool {
+        self.data.contact().iter().any(|c| {
+            self.geom_role[c.geom1 as usize] == GeomRole::Ground
+                || self.geom_role[c.geom2 as usize] == GeomRole::Ground
+        })
     }
 
     /// Sets the joints (SDK order) and their velocities, keeping the base
@@ -258,6 +300,7 @@ impl SimRobot {
     /// accepted. Only the 12 leg motors are read.
     pub fn apply_command(&mut self, cmd: &LowCmd) -> bool {
         self.stats.received += 1;
+        self.first_command_tick.get_or_insert(self.tick);
         if !cmd.crc_ok() {
             self.stats.dropped_crc += 1;
             return false;
@@ -291,7 +334,7 @@ impl SimRobot {
             let q = self.data.qpos()[motor.qpos];
             let dq = self.data.qvel()[motor.dof];
             let tau = if self.held_finite[m] {
-                let tau = motor_law(&self.held[m], q, dq);
+                let tau = motor_law(&self.held[m], q, dq, self.opts.kp_scale);
                 self.limiter.clip(motor.joint, tau, dq)
             } else {
                 0.0
@@ -301,10 +344,35 @@ impl SimRobot {
         }
         self.data.step2();
         self.read_interval();
-        self.tick += u64::from(self.opts.physics_step_ms);
+        self.tick += u64::from(self.step_ms);
         self.stats.steps += 1;
+        self.maybe_push();
         self.data.step1();
         self.measure();
+    }
+
+    /// The push of the options, once, at the first step end at or after
+    /// its time: added to the integrated velocity before `mj_step1`
+    /// computes anything from it, so the state after the step carries
+    /// exactly the set change.
+    fn maybe_push(&mut self) {
+        let (Some(push), Some(t0)) = (self.opts.push, self.first_command_tick) else {
+            return;
+        };
+        if self.pushed || ((self.tick - t0) as f64) < push.at_s * 1000.0 - 1e-9 {
+            return;
+        }
+        self.pushed = true;
+        let dv = rotate(self.base_quat(), push.velocity);
+        let v = self.ids.root_dof_adr;
+        for (k, d) in dv.iter().enumerate() {
+            self.data.qvel_mut()[v + k] += d;
+        }
+    }
+
+    /// Whether the push of the options has been applied.
+    pub fn pushed(&self) -> bool {
+        self.pushed
     }
 
     /// The readings that belong to the step just solved (see the module
@@ -316,18 +384,17 @@ impl SimRobot {
             .copy_from_slice(&self.data.sensordata()[acc..acc + 3]);
         self.foot_force = [0.0; NUM_LEGS];
         self.base_force = 0.0;
-        let floor = self.ids.floor_geom;
         for (i, con) in self.data.contact().iter().enumerate() {
             let (g1, g2) = (con.geom1 as usize, con.geom2 as usize);
-            let other = if g1 == floor {
+            let other = if self.geom_role[g1] == GeomRole::Ground {
                 g2
-            } else if g2 == floor {
+            } else if self.geom_role[g2] == GeomRole::Ground {
                 g1
             } else {
                 continue;
             };
             match self.geom_role[other] {
-                GeomRole::Other => {}
+                GeomRole::Other | GeomRole::Ground => {}
                 GeomRole::Foot(l) => self.foot_force[l] += self.data.contact_force(i)[0],
                 GeomRole::Base => {
                     // Training's contact sensor: the force's magnitude.
@@ -574,9 +641,20 @@ impl SimRobot {
         &self.data
     }
 
-    /// Ids of the model's named elements.
-    pub fn ids(&self) -> &Go2Ids {
+    /// Ids of the elements the robot reads.
+    pub fn ids(&self) -> &SimIds {
         &self.ids
+    }
+
+    /// The physics step in use (ms).
+    pub fn physics_step_ms(&self) -> u32 {
+        self.step_ms
+    }
+
+    /// What the simulator added to or changed in a user's model file (none
+    /// on the project's model), to tell the user.
+    pub fn model_notes(&self) -> &[String] {
+        &self.notes
     }
 
     /// Model actuator driven by SDK motor `m`.
@@ -593,19 +671,37 @@ impl SimRobot {
 const _: () = assert!(NUM_JOINTS == NUM_LEG_MOTORS);
 
 /// The motor's law on command `c` at position `q`, velocity `dq`:
-/// `tau + kp (q* - q) + kd (dq* - dq)`. A stop sentinel as target
+/// `tau + s kp (q* - q) + kd (dq* - dq)`, `s` the options' `kp_scale` (1
+/// on the nominal robot). A stop sentinel as target
 /// ([`POS_STOP_F`], [`VEL_STOP_F`]) turns its term off, which is what the
 /// SDK names them for; unitree_mujoco does not special-case them, so there
 /// a sentinel with a non-zero gain saturates the motor.
-fn motor_law(c: &MotorCmd, q: f64, dq: f64) -> f64 {
+fn motor_law(c: &MotorCmd, q: f64, dq: f64, kp_scale: f64) -> f64 {
     let mut tau = f64::from(c.tau);
     if c.q != POS_STOP_F {
-        tau += f64::from(c.kp) * (f64::from(c.q) - q);
+        tau += kp_scale * f64::from(c.kp) * (f64::from(c.q) - q);
     }
     if c.dq != VEL_STOP_F {
         tau += f64::from(c.kd) * (f64::from(c.dq) - dq);
     }
     tau
+}
+
+/// `v` turned by the unit quaternion `q` (w, x, y, z): base frame to world.
+fn rotate(q: [f64; 4], v: [f64; 3]) -> [f64; 3] {
+    let [w, x, y, z] = q;
+    // v + 2 w (u x v) + 2 u x (u x v), u the vector part.
+    let c = [
+        y * v[2] - z * v[1],
+        z * v[0] - x * v[2],
+        x * v[1] - y * v[0],
+    ];
+    let cc = [
+        y * c[2] - z * c[1],
+        z * c[0] - x * c[2],
+        x * c[1] - y * c[0],
+    ];
+    [0, 1, 2].map(|k| v[k] + 2.0 * (w * c[k] + cc[k]))
 }
 
 /// Roll, pitch, yaw of a unit quaternion (w, x, y, z), Z-Y-X, as

@@ -2,6 +2,7 @@
 //! limits, what happens to commands (CRC, latency), the model options, the
 //! physics of standing and sinking, the reported state, determinism.
 
+use randpol_go2::env::rotate_inverse;
 use randpol_go2::mujoco_rs::prelude::*;
 use randpol_go2::names;
 use randpol_go2_sdk::motor::{self, NUM_LEG_MOTORS};
@@ -277,7 +278,7 @@ fn the_physics_step_is_one_millisecond() {
 #[test]
 fn a_longer_physics_step_keeps_the_tick_in_milliseconds() {
     let mut s = sim(SimOptions {
-        physics_step_ms: 5,
+        physics_step_ms: Some(5),
         ..SimOptions::default()
     });
     assert_eq!(s.data().model().opt().timestep, 0.005);
@@ -289,7 +290,7 @@ fn a_longer_physics_step_keeps_the_tick_in_milliseconds() {
     assert!((s.data().time() - 1.0).abs() < 1e-9);
     for bad in [0, 3, 20] {
         let e = SimRobot::new(SimOptions {
-            physics_step_ms: bad,
+            physics_step_ms: Some(bad),
             ..SimOptions::default()
         })
         .err()
@@ -699,4 +700,158 @@ fn the_pacer_counts_a_loop_that_overran_its_period() {
     );
     assert_eq!(p.overruns(), 1);
     assert!(p.lag() >= std::time::Duration::from_millis(3));
+}
+
+/// The 12 leg dofs' addresses, SDK order, found by the joints' names.
+fn leg_dofs(s: &SimRobot) -> Vec<usize> {
+    let m = s.data().model();
+    names::SDK_JOINTS
+        .iter()
+        .map(|n| {
+            let j = m.name_to_id(MjtObjBase::mjOBJ_JOINT, n).unwrap();
+            m.jnt_dofadr()[j] as usize
+        })
+        .collect()
+}
+
+#[test]
+fn joint_damping_and_frictionloss_reach_every_leg_dof_and_only_those() {
+    let nominal = sim(SimOptions::default());
+    let m = nominal.data().model();
+    for &d in &leg_dofs(&nominal) {
+        // The project's MJCF: unitree_mujoco's damping 0.1, frictionloss 0.2.
+        assert_eq!(m.dof_damping()[d], 0.1);
+        assert_eq!(m.dof_frictionloss()[d], 0.2);
+    }
+    let shifted = sim(SimOptions {
+        joint_damping: Some(2.0),
+        joint_frictionloss: Some(0.3),
+        ..SimOptions::default()
+    });
+    let m = shifted.data().model();
+    let legs = leg_dofs(&shifted);
+    for &d in &legs {
+        assert_eq!(m.dof_damping()[d], 2.0);
+        assert_eq!(m.dof_frictionloss()[d], 0.3);
+    }
+    // The base's six dofs keep their (zero) damping and friction.
+    let root = shifted.ids().root_dof_adr;
+    for d in root..root + 6 {
+        assert!(!legs.contains(&d));
+        assert_eq!((m.dof_damping()[d], m.dof_frictionloss()[d]), (0.0, 0.0));
+    }
+    let zero = sim(SimOptions {
+        joint_frictionloss: Some(0.0),
+        ..SimOptions::default()
+    });
+    let m = zero.data().model();
+    assert!(
+        leg_dofs(&zero)
+            .iter()
+            .all(|&d| m.dof_frictionloss()[d] == 0.0)
+    );
+}
+
+#[test]
+fn kp_scale_scales_the_position_term_of_the_motor_law_only() {
+    let mut s = sim(SimOptions {
+        kp_scale: 0.8,
+        ..SimOptions::default()
+    });
+    let (mut q, mut dq) = s.joint_state();
+    q[motor::FL_THIGH] = 0.875;
+    dq[motor::FL_THIGH] = 0.5;
+    s.set_joint_state(&q, &dq);
+    s.apply_command(&command(|m, c| {
+        if m == motor::FL_THIGH {
+            *c = MotorCmd {
+                q: 1.0,
+                dq: 0.25,
+                tau: 2.0,
+                kp: 20.0,
+                kd: 1.0,
+                ..MotorCmd::default()
+            };
+        }
+    }));
+    s.step();
+    // 2 + 0.8 x 20 (1 - 0.875) + 1 (0.25 - 0.5) = 2 + 2 - 0.25
+    assert_eq!(s.applied_torques()[motor::FL_THIGH], 3.75);
+    assert_eq!(ctrl_of(&s, "FL_thigh"), 3.75);
+}
+
+#[test]
+fn the_push_changes_the_base_velocity_by_the_set_amount_once() {
+    let pose = hold_pose([0.0, 0.8, -1.5], 60.0, 5.0);
+    let push = crate::Push {
+        at_s: 0.3,
+        velocity: [0.0, 0.5, 0.0],
+    };
+    let mut calm = sim(SimOptions::default());
+    let mut pushed = sim(SimOptions {
+        push: Some(push),
+        ..SimOptions::default()
+    });
+    // Ticks before the first command do not count towards the push's time.
+    for _ in 0..50 {
+        calm.step();
+        pushed.step();
+    }
+    for k in 1..=600 {
+        calm.apply_command(&pose);
+        pushed.apply_command(&pose);
+        calm.step();
+        pushed.step();
+        // The first command came at tick 50; the push lands at the end of
+        // the step that reaches tick 50 + 300.
+        if k < 300 {
+            assert!(!pushed.pushed());
+            assert_eq!(calm.base_lin_vel_world(), pushed.base_lin_vel_world());
+        }
+        if k == 300 {
+            assert!(pushed.pushed());
+            // Same physics up to here: the difference is the kick, turned
+            // from the base frame into the world by the base's attitude.
+            let (a, b) = (calm.base_lin_vel_world(), pushed.base_lin_vel_world());
+            let body = rotate_inverse(pushed.base_quat(), [b[0] - a[0], b[1] - a[1], b[2] - a[2]]);
+            for (k, (&got, want)) in body.iter().zip(push.velocity).enumerate() {
+                assert!((got - want).abs() < 1e-9, "axis {k}: {got} vs {want}");
+            }
+        }
+    }
+    // Once only, and the robot stays on its feet after a 0.5 m/s shove.
+    assert!(pushed.pushed() && !pushed.fallen());
+}
+
+#[test]
+fn the_new_options_refuse_bad_values_by_name() {
+    for (text, why) in [
+        ("joint_damping = -0.1", "joint_damping"),
+        ("joint_frictionloss = nan", "joint_frictionloss"),
+        ("kp_scale = 0.0", "kp_scale"),
+        ("kp_scale = 20.0", "kp_scale"),
+        (
+            "[push]\nat_s = -1.0\nvelocity = [0.0, 0.5, 0.0]",
+            "push.at_s",
+        ),
+        (
+            "[push]\nat_s = 1.0\nvelocity = [0.0, inf, 0.0]",
+            "push.velocity",
+        ),
+        ("[push]\nat_s = 1.0", "velocity"),
+        ("physics_step_ms = 3", "physics_step_ms"),
+    ] {
+        let e = SimOptions::from_toml_str(text).unwrap_err();
+        assert!(e.contains(why), "{text}: {e}");
+    }
+    let o = SimOptions::from_toml_str(
+        "joint_damping = 2.0\njoint_frictionloss = 0.3\nkp_scale = 1.2\nphysics_step_ms = 2\n\
+         [push]\nat_s = 12.0\nvelocity = [0.0, 0.5, 0.0]\n",
+    )
+    .unwrap();
+    assert_eq!(o.joint_damping, Some(2.0));
+    assert_eq!(o.joint_frictionloss, Some(0.3));
+    assert_eq!(o.kp_scale, 1.2);
+    assert_eq!(o.physics_step_ms, Some(2));
+    assert_eq!(o.push.unwrap().velocity, [0.0, 0.5, 0.0]);
 }
