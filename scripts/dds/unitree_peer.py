@@ -25,6 +25,7 @@ randpol's test peer. Run with third_party/unitree-sdk2-1.0.1/bin/python.
 """
 
 import argparse
+import copy
 import json
 import os
 import sys
@@ -144,11 +145,15 @@ def live_mode(args):
 
     ChannelFactoryInitialize(args.domain, args.interface)
     counters = []
+    # The expected samples are built once: Unitree's pure-Python CRC takes
+    # milliseconds a sample.
     if args.role == "robot":
+        want_cmd = low_cmd()
+
         def check_cmd(cmd):
             if CRC.Crc(cmd) != cmd.crc:
                 return "bad CRC"
-            return same_except(cmd, low_cmd())
+            return same_except(cmd, copy.deepcopy(want_cmd))
 
         counters.append(Counter("LowCmd_", check_cmd))
         subscribers = [ChannelSubscriber("rt/lowcmd", go.LowCmd_)]
@@ -162,16 +167,19 @@ def live_mode(args):
             state.tick = (state.tick + 1) % 2**32
             state.crc = CRC.Crc(state)
             state_pub.Write(state)
+            # stamp.sec counts, so each sample differs from the last.
             sport.stamp.sec += 1
             sport_pub.Write(sport)
     else:
+        want_state, want_sport = low_state(), u.pattern(go.SportModeState_)
+
         def check_state(s):
             if CRC.Crc(s) != s.crc:
                 return "bad CRC"
-            return same_except(s, low_state(), tick=True, crc=True)
+            return same_except(s, copy.deepcopy(want_state), tick=True, crc=True)
 
         def check_sport(s):
-            want = u.pattern(go.SportModeState_)
+            want = copy.deepcopy(want_sport)
             want.stamp.sec = s.stamp.sec
             return None if u.plain(s) == u.plain(want) else "values differ from the pattern"
 
