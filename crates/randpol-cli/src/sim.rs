@@ -47,9 +47,36 @@ pub struct SimArgs {
     #[arg(long, default_value = "lo")]
     pub network: String,
     /// Simulator options (TOML: start, latency_ms, noise, seed, friction,
-    /// payload, torque_speed_curve); the flags below override it.
+    /// payload, torque_speed_curve, physics_step_ms, model, joint_damping,
+    /// joint_frictionloss, kp_scale, push); the flags below override it.
     #[arg(long)]
     pub options: Option<PathBuf>,
+    /// A Go2 MJCF of your own (unitree_mujoco's or MuJoCo Menagerie's
+    /// go2.xml) instead of the project's model: joints found by the SDK's
+    /// names, each driven by a torque <motor>; its own timestep and joint
+    /// damping, armature and friction loss; a floor added if it has none.
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+    /// Viscous damping of the 12 leg joints (N m s/rad), replacing the
+    /// model's.
+    #[arg(long)]
+    pub joint_damping: Option<f64>,
+    /// Dry friction of the 12 leg joints (N m, MuJoCo's frictionloss),
+    /// replacing the model's.
+    #[arg(long)]
+    pub joint_frictionloss: Option<f64>,
+    /// Factor on the kp of every LowCmd the motors apply (0.8: a robot 20%
+    /// softer than commanded).
+    #[arg(long)]
+    pub kp_scale: Option<f64>,
+    /// Push the base once, this many seconds after the first LowCmd (the
+    /// gamepad script's clock), by --push-vy.
+    #[arg(long, requires = "push_vy")]
+    pub push_at: Option<f64>,
+    /// The push: a change of the base's sideways velocity (m/s, base
+    /// frame, + to the left).
+    #[arg(long, requires = "push_at")]
+    pub push_vy: Option<f64>,
     /// Command latency (ms).
     #[arg(long)]
     pub latency_ms: Option<u32>,
@@ -66,8 +93,9 @@ pub struct SimArgs {
     /// reference presets train with (the real motors have one).
     #[arg(long)]
     pub torque_speed_curve: bool,
-    /// The physics step (ms): 1 (default, one per state at 1 kHz), 2
-    /// (unitree_mujoco's C++ simulator), 5 (training's); must divide 20.
+    /// The physics step (ms): 1 (one per state at 1 kHz; the default on
+    /// the project's model), 2 (unitree_mujoco's C++ simulator), 5
+    /// (training's); must divide 20. Default with --model: the file's.
     #[arg(long)]
     pub physics_step_ms: Option<u32>,
     /// A gamepad script (TOML `[[event]]` list), on a clock that starts at
@@ -110,6 +138,9 @@ pub struct SimRecord {
     pub latency_us: Option<[u32; 3]>,
     /// t, vx, vy, vz (body), yaw rate, height, fallen.
     pub samples: Vec<(f64, f64, f64, f64, f64, f64, bool)>,
+    /// Whether the options' push landed.
+    #[serde(default)]
+    pub pushed: bool,
 }
 
 pub fn load_options(args: &SimArgs) -> Result<SimOptions> {
@@ -136,7 +167,25 @@ pub fn load_options(args: &SimArgs) -> Result<SimOptions> {
         opts.torque_speed_curve = true;
     }
     if let Some(ms) = args.physics_step_ms {
-        opts.physics_step_ms = ms;
+        opts.physics_step_ms = Some(ms);
+    }
+    if let Some(m) = &args.model {
+        opts.model = Some(m.clone());
+    }
+    if let Some(d) = args.joint_damping {
+        opts.joint_damping = Some(d);
+    }
+    if let Some(f) = args.joint_frictionloss {
+        opts.joint_frictionloss = Some(f);
+    }
+    if let Some(k) = args.kp_scale {
+        opts.kp_scale = k;
+    }
+    if let (Some(at_s), Some(vy)) = (args.push_at, args.push_vy) {
+        opts.push = Some(randpol_sim::Push {
+            at_s,
+            velocity: [0.0, vy, 0.0],
+        });
     }
     opts.validate()
         .map_err(|e| anyhow!("simulator options: {e}"))?;
@@ -171,11 +220,23 @@ pub fn run(args: SimArgs) -> Result<SimRecord> {
         .duration
         .or(protocol.as_ref().map(Protocol::duration))
         .map(Duration::from_secs_f64);
-    let mut sim = SimRobot::new(opts.clone()).map_err(|e| anyhow!("simulator: {e}"))?;
+    let mut sim = SimRobot::new(opts).map_err(|e| anyhow!("simulator: {e}"))?;
+    // The record keeps the options as run (the physics step resolved).
+    let opts = sim.options().clone();
+    for note in sim.model_notes() {
+        println!("sim: {note}");
+    }
     let dds = RustDds::new(args.domain, Some(&args.network)).map_err(|e| anyhow!("{e}"))?;
     println!(
-        "sim: Go2 on DDS domain {} ({}), 1 kHz; waiting for LowCmd on rt/lowcmd",
-        args.domain, args.network
+        "sim: Go2 ({}) on DDS domain {} ({}), 1 kHz, physics step {} ms; waiting for LowCmd on rt/lowcmd",
+        opts.model
+            .as_ref()
+            .map_or("the project's model".to_string(), |p| p
+                .display()
+                .to_string()),
+        args.domain,
+        args.network,
+        sim.physics_step_ms()
     );
     let stop = Arc::new(AtomicBool::new(false));
     {
@@ -211,6 +272,7 @@ pub fn run(args: SimArgs) -> Result<SimRecord> {
         commands_dropped_crc: report.stats.dropped_crc,
         first_command_after_s: report.first_command_after.map(|d| d.as_secs_f64()),
         latency_us: percentiles(&report.latency_us),
+        pushed: sim.pushed(),
         samples: report
             .samples
             .iter()
