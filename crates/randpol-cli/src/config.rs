@@ -44,6 +44,10 @@ pub const PRESETS: &[(&str, &str)] = &[
         include_str!("../../../configs/go2-flat-randpol-fast.toml"),
     ),
     (
+        "go2-flat-randpol-transfer",
+        include_str!("../../../configs/go2-flat-randpol-transfer.toml"),
+    ),
+    (
         "go2-flat-randpol-2ms",
         include_str!("../../../configs/go2-flat-randpol-2ms.toml"),
     ),

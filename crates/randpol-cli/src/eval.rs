@@ -13,8 +13,11 @@
 //! - Seeds: `--seed` (default 1000, apart from the training seeds) drives
 //!   resets, randomization draws and observation noise.
 //! - Randomization as in the run's config (friction, restitution, mass
-//!   buckets, reset pose, pushes, observation noise) unless
-//!   `--no-randomization`, which switches all of it off.
+//!   buckets, reset pose, pushes, the actuator's parts, observation noise)
+//!   unless `--no-randomization`, which switches all of it off. `--set
+//!   task.KEY=VALUE` changes the task the policy is played on (say, a
+//!   policy trained without the actuator randomization evaluated with it);
+//!   only `task.` keys, since the rest shapes the checkpoint itself.
 //! - Metrics, per episode as training logs them, then averaged over
 //!   episodes: return, `track_lin_vel_xy` and `track_ang_vel_z` (weighted
 //!   sum / 20 s), `error_vel_xy` = mean |cmd_xy - v_xy|, `error_vel_yaw` =
@@ -64,6 +67,10 @@ pub struct EvalArgs {
     /// Rough variant: the levels the episodes are played on.
     #[arg(long, value_enum, default_value_t = TerrainLevels::Start)]
     pub terrain_levels: TerrainLevels,
+    /// Change a task key for the evaluation, e.g. --set
+    /// task.randomization.kp_scale=true (repeatable; `task.` keys only).
+    #[arg(long = "set", value_name = "task.KEY=VALUE")]
+    pub set: Vec<String>,
 }
 
 /// Which terrain levels a rough evaluation plays on.
@@ -111,6 +118,9 @@ pub struct EvalResult {
     pub episodes: usize,
     pub seed: u64,
     pub randomization: bool,
+    /// The `--set` changes to the run's task, when there were any.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub task_overrides: Vec<String>,
     #[serde(flatten)]
     pub metrics: EvalMetrics,
 }
@@ -185,11 +195,24 @@ pub fn checkpoint_policy(ckpt: &Path, cfg: &TrainConfig, batch: usize) -> Result
 
 /// The config a checkpoint was trained with: its own copy in the header.
 pub fn checkpoint_config(path: &Path) -> Result<TrainConfig> {
+    checkpoint_config_with(path, &[])
+}
+
+/// [`checkpoint_config`] with `task.KEY=VALUE` changes applied; any other
+/// key is refused, since the algorithm and model keys shape the
+/// checkpoint's tensors.
+pub fn checkpoint_config_with(path: &Path, task_overrides: &[String]) -> Result<TrainConfig> {
+    if let Some(bad) = task_overrides.iter().find(|o| !o.starts_with("task.")) {
+        bail!(
+            "--set {bad}: an evaluation may change only the task (task.KEY=VALUE); \
+             the other keys describe the trained checkpoint"
+        );
+    }
     let text = checkpoint::read_config(path)?;
     TrainConfig::from_toml(
         &text,
         &format!("the config stored in {}", path.display()),
-        &[],
+        task_overrides,
     )
 }
 
@@ -198,7 +221,7 @@ pub fn run(args: EvalArgs) -> Result<EvalResult> {
         bail!("--episodes must be at least 1");
     }
     let (ckpt, run_dir) = resolve(&args.target)?;
-    let cfg = checkpoint_config(&ckpt)?;
+    let cfg = checkpoint_config_with(&ckpt, &args.set)?;
     let mut policy = checkpoint_policy(&ckpt, &cfg, args.episodes)?;
     let metrics = match &cfg.task {
         TaskConfig::Go2(task) => eval_go2(task, &mut policy, &args)?,
@@ -211,6 +234,7 @@ pub fn run(args: EvalArgs) -> Result<EvalResult> {
         episodes: args.episodes,
         seed: args.seed,
         randomization: !args.no_randomization,
+        task_overrides: args.set.clone(),
         metrics,
     };
 
@@ -462,6 +486,9 @@ fn print_table(result: &EvalResult) {
         result.seed,
         if result.randomization { "on" } else { "off" }
     );
+    if !result.task_overrides.is_empty() {
+        println!("task changed: {}", result.task_overrides.join(", "));
+    }
     println!();
     println!(
         "| mean reward | linear tracking | yaw tracking | forward-velocity error | yaw-rate error | falls | mean length |"

@@ -131,6 +131,7 @@ pub fn run(args: SweepArgs) -> Result<i32> {
                 no_randomization: false,
                 out: None,
                 terrain_levels: crate::eval::TerrainLevels::Start,
+                set: Vec::new(),
             })?;
         }
         dirs.push(dir);

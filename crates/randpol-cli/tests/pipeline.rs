@@ -101,6 +101,42 @@ fn train_eval_report_on_the_go2_task() {
     let w: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(root.join("again.json")).unwrap()).unwrap();
     assert_eq!(v["mean_reward"], w["mean_reward"]);
+    // `--set task.*` plays the policy on a changed task (here a weakened
+    // actuator), says so in the JSON, and refuses keys outside the task.
+    let weak = root.join("weak.json");
+    let (ok, stdout, err) = randpol(&[
+        "eval",
+        runs[0].1.to_str().unwrap(),
+        "--episodes",
+        "25",
+        "--set",
+        "task.randomization.kp_scale=true",
+        "--set",
+        "task.randomization.kp_scale_range=[0.3, 0.3]",
+        "--out",
+        weak.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    assert!(stdout.contains("task changed: task.randomization.kp_scale=true"));
+    let x: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&weak).unwrap()).unwrap();
+    assert_eq!(x["task_overrides"].as_array().unwrap().len(), 2);
+    assert_ne!(v["mean_reward"], x["mean_reward"]);
+    assert!(v.get("task_overrides").is_none());
+    let (ok, _, err) = randpol(&[
+        "eval",
+        runs[0].1.to_str().unwrap(),
+        "--set",
+        "algorithm.gamma=0.9",
+    ]);
+    assert!(!ok && err.contains("--set algorithm.gamma=0.9"), "{err}");
+    let (ok, _, err) = randpol(&[
+        "eval",
+        runs[0].1.to_str().unwrap(),
+        "--set",
+        "task.randomization.kp_scael=true",
+    ]);
+    assert!(!ok && err.contains("kp_scael"), "{err}");
 
     // Report over the three runs.
     let out = root.join("report");
