@@ -1,7 +1,8 @@
 //! A simulated Unitree Go2 that speaks the robot's low-level protocol, in
 //! the manner of Unitree's unitree_mujoco simulator: the project's own Go2
 //! model (randpol-go2's MJCF, the one policies are trained on) in MuJoCo
-//! at a 1 ms physics step, taking `LowCmd` motor commands and reporting
+//! at a 1 ms physics step, or a Go2 MJCF of the user's own
+//! ([`SimOptions::model`], see [`model`]), taking `LowCmd` motor commands and reporting
 //! `LowState` and `SportModeState`, with a scripted gamepad. This crate is
 //! the stepping core only: no network. A transport moves the messages
 //! (`rt/lowcmd` in, `rt/lowstate` and `rt/sportmodestate` out) and paces
@@ -70,7 +71,8 @@
 //!   friction as training uses them), stepped at 1 ms instead of the
 //!   model default 2 ms, one step per bridge tick rather than two threads.
 //! - A command whose CRC fails is dropped and counted (unitree_mujoco does
-//!   not check). Latency, sensor noise, friction and payload are options.
+//!   not check). Latency, sensor noise, ground friction, payload, joint
+//!   damping and dry friction, a Kp scale and a push are options.
 //! - The stop sentinels (`PosStopF`, `VelStopF`) as targets switch their
 //!   term off instead of entering the law as numbers.
 //! - The torque limit is training's (with the optional torque-speed curve),

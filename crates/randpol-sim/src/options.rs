@@ -201,7 +201,10 @@ impl SimOptions {
     }
 
     /// Refuses values no robot has: negative or non-finite noise, mass or
-    /// offset, non-positive friction, latency past [`MAX_LATENCY_MS`].
+    /// offset, non-positive friction, latency past [`MAX_LATENCY_MS`],
+    /// negative joint damping or friction, a `kp_scale` outside
+    /// (0, [`MAX_KP_SCALE`]], a push at a negative or non-finite time or of
+    /// a non-finite velocity; each error names its key.
     pub fn validate(&self) -> Result<(), String> {
         if let Some(ms) = self.physics_step_ms {
             check_step_ms(ms).map_err(|e| format!("sim options: physics_step_ms = {ms} {e}"))?;

@@ -6,7 +6,7 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use randpol_go2_sdk::{LowCmd, LowState, SportModeState, motor};
-use randpol_sim::{GamepadScript, Payload, SensorNoise, SimOptions, SimRobot};
+use randpol_sim::{GamepadScript, Payload, Push, SensorNoise, SimOptions, SimRobot};
 
 struct Counting;
 
@@ -45,6 +45,13 @@ fn the_bridge_loop_allocates_nothing_per_step() {
             mass: 1.5,
             offset: [0.0; 3],
         },
+        kp_scale: 0.8,
+        joint_damping: Some(2.0),
+        // Lands inside the counted steps (the first command comes at tick 0).
+        push: Some(Push {
+            at_s: 0.25,
+            velocity: [0.0, 0.5, 0.0],
+        }),
         ..SimOptions::default()
     })
     .unwrap();
@@ -77,6 +84,7 @@ fn the_bridge_loop_allocates_nothing_per_step() {
         sim.write_sport_state(&mut sport);
     }
     let allocations = ALLOCATIONS.load(Ordering::Relaxed) - before;
+    assert!(sim.pushed(), "the push landed within the counted steps");
     assert_eq!(allocations, 0);
     assert!(state.crc_ok());
     // 7 ms of latency: the last 7 commands are still in flight.
