@@ -30,11 +30,12 @@ build: setup
 
 # The main job: RANDPOL itself (both networks frozen random features under
 # trained linear readouts) with its authors' recipe on the flat Go2 task,
-# at 256 envs and without joint friction (go2-flat-randpol-fast: it walks
-# after about 3M env steps), then its evaluation on the fixed command grid
-# and the report (tables, figures, and a clip of the policy walking).
+# at 256 envs, with the actuator randomization that readies it for the
+# robot (go2-flat-randpol-transfer: it walks after 2.8-4.6M env steps),
+# then its evaluation on the fixed command grid and the report (tables,
+# figures, and a clip of the policy walking).
 run: build
-	./target/release/randpol train --preset go2-flat-randpol-fast --out $(RUN_DIR)
+	./target/release/randpol train --preset go2-flat-randpol-transfer --out $(RUN_DIR)
 	./target/release/randpol eval $(RUN_DIR)
 	./target/release/randpol report $(RUN_DIR) --out $(RUN_DIR)/report
 
