@@ -145,6 +145,8 @@ pub struct Controller<P: Policy> {
     /// The newest valid state, and when it arrived.
     state: LowState,
     state_at: Option<Duration>,
+    /// When the first valid state arrived (for the start-up grace).
+    first_state_at: Duration,
     gravity: [f64; 3],
     measured_q: [f32; NUM_JOINTS],
 
@@ -187,6 +189,7 @@ impl<P: Policy> Controller<P> {
             step_dt: Duration::from_secs_f64(deploy.step_dt),
             state: LowState::default(),
             state_at: None,
+            first_state_at: Duration::ZERO,
             gravity: [0.0, 0.0, -1.0],
             measured_q: [0.0; NUM_JOINTS],
             action: [0.0; NUM_JOINTS],
@@ -236,7 +239,8 @@ impl<P: Policy> Controller<P> {
 
         // The safety rules come after the requests, so that they win.
         let silent = now.saturating_sub(state_at);
-        if silent >= self.config.safety.state_timeout {
+        let timeout = (self.config.safety).state_timeout_after(self.first_state_at, state_at);
+        if silent >= timeout {
             self.damp(now, Cause::StateTimeout { silent });
         }
         let gravity_z = self.gravity[2];
@@ -287,6 +291,7 @@ impl<P: Policy> Controller<P> {
         }
         self.counters.valid_states += 1;
         if self.state_at.is_none() {
+            self.first_state_at = now;
             self.push(Event::FirstState { at: now });
         }
         self.state.clone_from(s);

@@ -392,6 +392,123 @@ fn a_silent_robot_is_damped_50_ms_after_its_last_valid_state() {
     assert_eq!(c.mode(), Mode::FixStand);
 }
 
+fn controller_with_safety(
+    safety: SafetyConfig,
+) -> Controller<crate::test_support::ScriptedPolicy<Script>> {
+    let config = ControllerConfig {
+        safety,
+        ..ControllerConfig::default()
+    };
+    Controller::new(&go2_deploy(), ScriptedPolicy::new(zeros as Script), config).unwrap()
+}
+
+fn timeouts<P: Policy>(c: &mut Controller<P>) -> Vec<(Mode, Duration)> {
+    transitions(c)
+        .into_iter()
+        .filter_map(|(from, _, cause)| match cause {
+            Cause::StateTimeout { silent } => Some((from, silent)),
+            _ => None,
+        })
+        .collect()
+}
+
+#[test]
+fn a_gap_in_the_first_second_may_last_up_to_the_startup_bound() {
+    // Defaults: 50 ms, and 250 ms for a gap that begins less than 1000 ms
+    // after the first valid state (0 ms here). Last state at 100 ms: the
+    // gap is tolerated through 349 ms (249 ms silent) and damps at 350.
+    let mut c = controller();
+    let s = state_at(STANDING);
+    run(&mut c, 0, 100, &s);
+    c.drain_events().for_each(drop);
+    c.tick(ms(160), None, NONE).unwrap();
+    c.tick(ms(349), None, NONE).unwrap();
+    assert_eq!(c.mode(), Mode::Passive);
+    c.tick(ms(350), None, NONE).unwrap();
+    assert_eq!(timeouts(&mut c), [(Mode::Passive, ms(250))]);
+}
+
+#[test]
+fn a_gap_is_judged_by_when_it_began() {
+    // Last state at 999 ms, inside the grace (999 - 0 < 1000): the start-up
+    // bound holds, though the grace ends during the gap (1049 would be
+    // 50 ms silent). Damping at 999 + 250 = 1249.
+    let mut c = controller();
+    let s = state_at(STANDING);
+    run(&mut c, 0, 999, &s);
+    c.tick(ms(1049), None, NONE).unwrap();
+    c.tick(ms(1248), None, NONE).unwrap();
+    assert_eq!(c.mode(), Mode::Passive);
+    c.tick(ms(1249), None, NONE).unwrap();
+    assert_eq!(timeouts(&mut c), [(Mode::Passive, ms(250))]);
+
+    // Last state at 1000 ms: 1000 - 0 is not below 1000, so 50 ms.
+    let mut c = controller();
+    run(&mut c, 0, 1000, &s);
+    c.tick(ms(1049), None, NONE).unwrap();
+    assert_eq!(c.mode(), Mode::Passive);
+    c.tick(ms(1050), None, NONE).unwrap();
+    assert_eq!(timeouts(&mut c), [(Mode::Passive, ms(50))]);
+}
+
+#[test]
+fn the_grace_counts_from_the_first_valid_state() {
+    // States with a bad CRC from 0 to 499 ms do not start it: the first
+    // valid one comes at 500, so the grace lasts until 1500. A gap from
+    // 1400 may last until 1649.
+    let mut c = controller();
+    let good = state_at(STANDING);
+    let mut corrupt = good.clone();
+    corrupt.crc ^= 1;
+    for t in 0..500 {
+        assert!(c.tick(ms(t), Some(&corrupt), NONE).is_none());
+    }
+    run(&mut c, 500, 1400, &good);
+    c.tick(ms(1649), None, NONE).unwrap();
+    assert_eq!(c.mode(), Mode::Passive);
+    c.tick(ms(1650), None, NONE).unwrap();
+    assert_eq!(timeouts(&mut c), [(Mode::Passive, ms(250))]);
+}
+
+#[test]
+fn the_timeouts_are_settings() {
+    // 100 ms, no grace: a gap after the first state at 0 ms damps at
+    // 10 + 100 = 110.
+    let mut c = controller_with_safety(SafetyConfig {
+        state_timeout: ms(100),
+        startup_grace: Duration::ZERO,
+        ..SafetyConfig::default()
+    });
+    let s = state_at(STANDING);
+    run(&mut c, 0, 10, &s);
+    c.tick(ms(109), None, NONE).unwrap();
+    assert_eq!(c.mode(), Mode::Passive);
+    c.tick(ms(110), None, NONE).unwrap();
+    assert_eq!(timeouts(&mut c), [(Mode::Passive, ms(100))]);
+
+    // 30 ms, with a 2 s grace at 500 ms: a gap from 1900 damps at 2400,
+    // one from 2500 (after the grace, at 30 ms) at 2530.
+    let mut c = controller_with_safety(SafetyConfig {
+        state_timeout: ms(30),
+        startup_grace: ms(2000),
+        startup_state_timeout: ms(500),
+        ..SafetyConfig::default()
+    });
+    run(&mut c, 0, 1900, &s);
+    c.tick(ms(2399), None, NONE).unwrap();
+    assert_eq!(c.mode(), Mode::Passive);
+    c.tick(ms(2400), None, NONE).unwrap();
+    assert_eq!(timeouts(&mut c), [(Mode::Passive, ms(500))]);
+    c.tick(ms(2401), Some(&s), &[key(Request::Passive)])
+        .unwrap();
+    assert_eq!(c.mode(), Mode::Passive);
+    run(&mut c, 2402, 2500, &s);
+    c.tick(ms(2529), None, NONE).unwrap();
+    assert_eq!(c.mode(), Mode::Passive);
+    c.tick(ms(2530), None, NONE).unwrap();
+    assert_eq!(timeouts(&mut c), [(Mode::Passive, ms(30))]);
+}
+
 #[test]
 fn a_state_with_a_bad_crc_is_dropped_counted_and_never_used() {
     let mut c = controller();

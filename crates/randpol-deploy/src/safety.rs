@@ -4,9 +4,14 @@
 //!
 //! - A state whose CRC fails, or whose readings are not finite, is dropped
 //!   and counted; it never reaches the observation or the timers.
-//! - No valid state for [`SafetyConfig::state_timeout`] (50 ms): damping.
-//!   Unitree RL Lab waits 1 s; at 500 Hz that is 500 lost samples, while a
-//!   walking policy falls within a few hundred ms of going blind.
+//! - No valid state for [`SafetyConfig::state_timeout`] (50 ms by
+//!   default, `--state-timeout-ms`): damping. Unitree RL Lab waits 1 s; at
+//!   500 Hz that is 500 lost samples, while a walking policy falls within a
+//!   few hundred ms of going blind. A gap that begins within
+//!   [`SafetyConfig::startup_grace`] of the first valid state may last up
+//!   to [`SafetyConfig::startup_state_timeout`] instead: unitree_mujoco's
+//!   Python simulator stalls 20-80 ms at times while it warms up, and the
+//!   robot is still lying or standing up then, not walking blind.
 //! - A body tilt past [`SafetyConfig::tilt_limit`] while standing or
 //!   walking: damping (Unitree RL Lab's `bad_orientation`, 0.8 rad in the
 //!   Go2 training task's termination too).
@@ -26,6 +31,11 @@ use randpol_go2_sdk::{LowCmd, LowState, SampleReader, TransportError};
 pub struct SafetyConfig {
     /// Longest gap between valid states before damping.
     pub state_timeout: Duration,
+    /// How long after the first valid state a gap may last up to
+    /// `startup_state_timeout` (zero: no grace).
+    pub startup_grace: Duration,
+    /// Longest gap, during the start-up grace, before damping.
+    pub startup_state_timeout: Duration,
     /// Largest body tilt (rad) from upright: damping when projected
     /// gravity's z exceeds `-cos(tilt_limit)`.
     pub tilt_limit: f64,
@@ -38,6 +48,9 @@ impl Default for SafetyConfig {
     fn default() -> Self {
         SafetyConfig {
             state_timeout: Duration::from_millis(50),
+            startup_grace: Duration::from_millis(1000),
+            // Above the Python simulator's 20-80 ms stalls, with room.
+            startup_state_timeout: Duration::from_millis(250),
             tilt_limit: 0.8,
             require_state_crc: true,
         }
@@ -45,6 +58,18 @@ impl Default for SafetyConfig {
 }
 
 impl SafetyConfig {
+    /// The longest gap allowed after a valid state that came at `last`,
+    /// the first one having come at `first`. A gap is judged by when it
+    /// began, so one that starts inside the grace keeps the start-up bound
+    /// after the grace ends.
+    pub fn state_timeout_after(&self, first: Duration, last: Duration) -> Duration {
+        if last.saturating_sub(first) < self.startup_grace {
+            self.startup_state_timeout.max(self.state_timeout)
+        } else {
+            self.state_timeout
+        }
+    }
+
     /// Whether projected gravity's z component `gravity_z` (body frame; -1
     /// upright) means a tilt past the limit. A non-finite value counts as
     /// tilted.

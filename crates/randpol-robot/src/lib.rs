@@ -60,6 +60,18 @@ pub struct DeployArgs {
     /// not fill it, such as unitree_mujoco's Python one).
     #[arg(long)]
     pub no_state_crc: bool,
+    /// Damping when no valid LowState has come for this long (ms). 50 is
+    /// the rule for the robot; a simulator that stalls may need more.
+    #[arg(long, default_value_t = 50.0, value_name = "MS")]
+    pub state_timeout_ms: f64,
+    /// For this long after the first valid LowState (ms; 0: not at all), a
+    /// gap may last up to --startup-state-timeout-ms instead.
+    #[arg(long, default_value_t = 1000.0, value_name = "MS")]
+    pub startup_grace_ms: f64,
+    /// The longest gap between LowStates during the start-up grace (ms).
+    /// Default: 250, or --state-timeout-ms when that is longer.
+    #[arg(long, value_name = "MS")]
+    pub startup_state_timeout_ms: Option<f64>,
     /// Skip the check that no other process sends on rt/lowcmd.
     #[arg(long)]
     pub allow_shared_lowcmd: bool,
@@ -91,6 +103,75 @@ pub struct DeploySummary {
     pub state_to_command_p50_us: u64,
     pub state_to_command_p99_us: u64,
     pub final_mode: String,
+}
+
+/// The longest --state-timeout-ms: Unitree's own deploy code gives up
+/// after 1 s without a state, and a walking policy is long down by then.
+pub const MAX_STATE_TIMEOUT_MS: f64 = 1000.0;
+/// --startup-state-timeout-ms when not given (and --state-timeout-ms is
+/// shorter): above the 20-80 ms stalls of unitree_mujoco's Python
+/// simulator, with room to spare.
+pub const DEFAULT_STARTUP_STATE_TIMEOUT: Duration = Duration::from_millis(250);
+/// The longest --startup-state-timeout-ms.
+pub const MAX_STARTUP_STATE_TIMEOUT_MS: f64 = 2000.0;
+/// The longest --startup-grace-ms: the grace covers a simulator's warm-up,
+/// not a run.
+pub const MAX_STARTUP_GRACE_MS: f64 = 10_000.0;
+
+/// A duration flag in milliseconds, checked to be finite and in
+/// `min..=max` (`min` excluded when `zero_ok` is false and `min` is 0).
+fn millis_flag(flag: &str, value: f64, zero_ok: bool, max: f64) -> Result<Duration> {
+    if !value.is_finite() {
+        bail!("{flag} {value} is not a finite number of milliseconds");
+    }
+    if value < 0.0 || (value == 0.0 && !zero_ok) {
+        let lowest = if zero_ok { "0" } else { "above 0" };
+        bail!("{flag} {value} must be {lowest} (milliseconds)");
+    }
+    if value > max {
+        bail!("{flag} {value} is above its limit of {max} ms");
+    }
+    Ok(Duration::from_secs_f64(value / 1e3))
+}
+
+/// The safety settings of `args`, each checked; an error names its flag.
+pub fn safety_config(args: &DeployArgs) -> Result<SafetyConfig> {
+    let state_timeout = millis_flag(
+        "--state-timeout-ms",
+        args.state_timeout_ms,
+        false,
+        MAX_STATE_TIMEOUT_MS,
+    )?;
+    let startup_state_timeout = match args.startup_state_timeout_ms {
+        Some(value) => millis_flag(
+            "--startup-state-timeout-ms",
+            value,
+            false,
+            MAX_STARTUP_STATE_TIMEOUT_MS,
+        )?,
+        None => DEFAULT_STARTUP_STATE_TIMEOUT.max(state_timeout),
+    };
+    let startup_grace = millis_flag(
+        "--startup-grace-ms",
+        args.startup_grace_ms,
+        true,
+        MAX_STARTUP_GRACE_MS,
+    )?;
+    if startup_state_timeout < state_timeout {
+        bail!(
+            "--startup-state-timeout-ms {} is below --state-timeout-ms {}: the start-up bound \
+             is meant to be the looser one",
+            startup_state_timeout.as_secs_f64() * 1e3,
+            args.state_timeout_ms
+        );
+    }
+    Ok(SafetyConfig {
+        state_timeout,
+        startup_grace,
+        startup_state_timeout,
+        tilt_limit: args.tilt_limit,
+        require_state_crc: !args.no_state_crc,
+    })
 }
 
 /// `deploy.toml` and `policy.onnx` of an export folder.
@@ -130,11 +211,7 @@ pub fn deploy(args: &DeployArgs) -> Result<RuntimeReport> {
     let policy =
         OnnxPolicy::load(&onnx_path, deploy.observation.dim).map_err(|e| anyhow::anyhow!("{e}"))?;
     let config = ControllerConfig {
-        safety: SafetyConfig {
-            tilt_limit: args.tilt_limit,
-            require_state_crc: !args.no_state_crc,
-            ..SafetyConfig::default()
-        },
+        safety: safety_config(args)?,
         ..ControllerConfig::default()
     };
     let mut controller =
@@ -219,4 +296,120 @@ pub fn deploy(args: &DeployArgs) -> Result<RuntimeReport> {
             .with_context(|| format!("writing {}", path.display()))?;
     }
     Ok(report)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Cli {
+        #[command(flatten)]
+        args: DeployArgs,
+    }
+
+    fn parse(flags: &[&str]) -> DeployArgs {
+        let argv = ["randpol-robot", "export"].iter().chain(flags);
+        Cli::try_parse_from(argv).unwrap().args
+    }
+
+    fn ms(n: u64) -> Duration {
+        Duration::from_millis(n)
+    }
+
+    #[test]
+    fn the_defaults_are_the_robots_rule_with_a_one_second_grace() {
+        let safety = safety_config(&parse(&[])).unwrap();
+        assert_eq!(safety.state_timeout, ms(50));
+        assert_eq!(safety.startup_grace, ms(1000));
+        assert_eq!(safety.startup_state_timeout, ms(250));
+        assert!(safety.require_state_crc);
+        assert_eq!(safety.state_timeout, SafetyConfig::default().state_timeout);
+    }
+
+    #[test]
+    fn the_flags_reach_the_safety_config() {
+        let safety = safety_config(&parse(&[
+            "--state-timeout-ms",
+            "120",
+            "--startup-grace-ms",
+            "0",
+            "--startup-state-timeout-ms",
+            "300.5",
+            "--no-state-crc",
+        ]))
+        .unwrap();
+        assert_eq!(safety.state_timeout, ms(120));
+        assert_eq!(safety.startup_grace, Duration::ZERO);
+        assert_eq!(safety.startup_state_timeout, Duration::from_micros(300_500));
+        assert!(!safety.require_state_crc);
+    }
+
+    #[test]
+    fn bad_values_are_refused_naming_their_flag() {
+        for (flags, says) in [
+            (
+                &["--state-timeout-ms", "0"][..],
+                "--state-timeout-ms 0 must be above 0",
+            ),
+            (
+                &["--state-timeout-ms=-5"],
+                "--state-timeout-ms -5 must be above 0",
+            ),
+            (
+                &["--state-timeout-ms", "NaN"],
+                "--state-timeout-ms NaN is not a finite",
+            ),
+            (
+                &["--state-timeout-ms", "inf"],
+                "--state-timeout-ms inf is not a finite",
+            ),
+            (
+                &["--state-timeout-ms", "1001"],
+                "--state-timeout-ms 1001 is above its limit",
+            ),
+            (
+                &["--startup-grace-ms=-1"],
+                "--startup-grace-ms -1 must be 0",
+            ),
+            (
+                &["--startup-grace-ms", "10001"],
+                "--startup-grace-ms 10001 is above",
+            ),
+            (
+                &["--startup-state-timeout-ms", "0"],
+                "--startup-state-timeout-ms 0 must be above 0",
+            ),
+            (
+                &["--startup-state-timeout-ms", "2001"],
+                "--startup-state-timeout-ms 2001 is above",
+            ),
+            (
+                &[
+                    "--state-timeout-ms",
+                    "300",
+                    "--startup-state-timeout-ms",
+                    "250",
+                ],
+                "--startup-state-timeout-ms 250 is below --state-timeout-ms 300",
+            ),
+        ] {
+            let err = safety_config(&parse(flags)).unwrap_err().to_string();
+            assert!(err.contains(says), "{flags:?}: {err}");
+        }
+        // Without --startup-state-timeout-ms, a longer --state-timeout-ms
+        // raises the start-up bound with it.
+        let longer = safety_config(&parse(&["--state-timeout-ms", "300"])).unwrap();
+        assert_eq!(longer.startup_state_timeout, ms(300));
+        // At the limits, and a start-up bound equal to the timeout.
+        let edge = [
+            "--state-timeout-ms",
+            "1000",
+            "--startup-state-timeout-ms",
+            "1000",
+        ];
+        assert!(safety_config(&parse(&edge)).is_ok());
+        assert!(safety_config(&parse(&["--startup-grace-ms", "10000"])).is_ok());
+    }
 }
