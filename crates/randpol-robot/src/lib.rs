@@ -206,12 +206,14 @@ fn say_line(raw: bool) -> impl FnMut(&str) {
 
 /// Runs `args` until Ctrl-C (or its duration) and prints the summary.
 pub fn deploy(args: &DeployArgs) -> Result<RuntimeReport> {
+    // Flags first: a mistyped value should not wait for the policy to load.
+    let safety = safety_config(args)?;
     let (toml_path, onnx_path) = export_files(&args.export_dir)?;
     let deploy = DeployConfig::load(&toml_path).map_err(|e| anyhow::anyhow!("{e}"))?;
     let policy =
         OnnxPolicy::load(&onnx_path, deploy.observation.dim).map_err(|e| anyhow::anyhow!("{e}"))?;
     let config = ControllerConfig {
-        safety: safety_config(args)?,
+        safety,
         ..ControllerConfig::default()
     };
     let mut controller =
