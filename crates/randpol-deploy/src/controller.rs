@@ -239,7 +239,9 @@ impl<P: Policy> Controller<P> {
 
         // The safety rules come after the requests, so that they win.
         let silent = now.saturating_sub(state_at);
-        let timeout = (self.config.safety).state_timeout_after(self.first_state_at, state_at);
+        let walking = self.mode() == Mode::Walk;
+        let timeout =
+            (self.config.safety).state_timeout_after(self.first_state_at, state_at, walking);
         if silent >= timeout {
             self.damp(now, Cause::StateTimeout { silent });
         }

@@ -429,6 +429,21 @@ fn a_gap_in_the_first_second_may_last_up_to_the_startup_bound() {
 }
 
 #[test]
+fn the_grace_never_covers_walk() {
+    // Stand at 0, Walk at 100 ms, well inside the grace (the state machine
+    // allows it): a gap from 300 ms damps at 350, the walking bound, not
+    // at 550.
+    let mut c = controller();
+    walking(&mut c, 100);
+    let s = state_at(STANDING);
+    run(&mut c, 101, 300, &s);
+    c.tick(ms(349), None, NONE).unwrap();
+    assert_eq!(c.mode(), Mode::Walk);
+    c.tick(ms(350), None, NONE).unwrap();
+    assert_eq!(timeouts(&mut c), [(Mode::Walk, ms(50))]);
+}
+
+#[test]
 fn a_gap_is_judged_by_when_it_began() {
     // Last state at 999 ms, inside the grace (999 - 0 < 1000): the start-up
     // bound holds, though the grace ends during the gap (1049 would be

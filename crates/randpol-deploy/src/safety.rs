@@ -10,8 +10,9 @@
 //!   few hundred ms of going blind. A gap that begins within
 //!   [`SafetyConfig::startup_grace`] of the first valid state may last up
 //!   to [`SafetyConfig::startup_state_timeout`] instead: unitree_mujoco's
-//!   Python simulator stalls 20-80 ms at times while it warms up, and the
-//!   robot is still lying or standing up then, not walking blind.
+//!   Python simulator stalls 20-80 ms at times while it warms up. The
+//!   grace never applies in Walk: a walking policy acts on what it reads,
+//!   so the 50 ms rule holds there from the first step.
 //! - A body tilt past [`SafetyConfig::tilt_limit`] while standing or
 //!   walking: damping (Unitree RL Lab's `bad_orientation`, 0.8 rad in the
 //!   Go2 training task's termination too).
@@ -62,8 +63,12 @@ impl SafetyConfig {
     /// the first one having come at `first`. A gap is judged by when it
     /// began, so one that starts inside the grace keeps the start-up bound
     /// after the grace ends.
-    pub fn state_timeout_after(&self, first: Duration, last: Duration) -> Duration {
-        if last.saturating_sub(first) < self.startup_grace {
+    ///
+    /// `walking`: the policy is running. The grace never applies then: a
+    /// walking policy acts on the state it reads, and a quick Stand then
+    /// Walk could otherwise reach Walk inside the grace.
+    pub fn state_timeout_after(&self, first: Duration, last: Duration, walking: bool) -> Duration {
+        if !walking && last.saturating_sub(first) < self.startup_grace {
             self.startup_state_timeout.max(self.state_timeout)
         } else {
             self.state_timeout
