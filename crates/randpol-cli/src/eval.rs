@@ -61,14 +61,16 @@ pub struct EvalArgs {
     #[arg(long)]
     pub no_randomization: bool,
     /// Where to write the JSON (default: eval.json in the run directory;
-    /// eval-all-levels.json with `--terrain-levels all`).
+    /// eval-all-levels.json with `--terrain-levels all`, eval-set.json
+    /// with `--set`).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Rough variant: the levels the episodes are played on.
     #[arg(long, value_enum, default_value_t = TerrainLevels::Start)]
     pub terrain_levels: TerrainLevels,
     /// Change a task key for the evaluation, e.g. --set
-    /// task.randomization.kp_scale=true (repeatable; `task.` keys only).
+    /// task.randomization.kp_scale=true (repeatable; `task.` keys only, and
+    /// not `task.num_envs` or `task.commands.*`, which the protocol sets).
     #[arg(long = "set", value_name = "task.KEY=VALUE")]
     pub set: Vec<String>,
 }
@@ -208,6 +210,14 @@ pub fn checkpoint_config_with(path: &Path, task_overrides: &[String]) -> Result<
              the other keys describe the trained checkpoint"
         );
     }
+    // The protocol sets these itself (one env per episode, held commands).
+    for fixed in ["task.num_envs", "task.commands."] {
+        if let Some(bad) = task_overrides.iter().find(|o| o.starts_with(fixed)) {
+            bail!(
+                "--set {bad}: the evaluation protocol fixes {fixed}* (see `randpol eval --help`)"
+            );
+        }
+    }
     let text = checkpoint::read_config(path)?;
     TrainConfig::from_toml(
         &text,
@@ -219,6 +229,14 @@ pub fn checkpoint_config_with(path: &Path, task_overrides: &[String]) -> Result<
 pub fn run(args: EvalArgs) -> Result<EvalResult> {
     if args.episodes == 0 {
         bail!("--episodes must be at least 1");
+    }
+    let switched_back_off = |o: &&String| {
+        o.starts_with("task.randomization.") || o.starts_with("task.observation_noise")
+    };
+    if let Some(bad) = args.set.iter().find(switched_back_off)
+        && args.no_randomization
+    {
+        bail!("--set {bad} with --no-randomization: the flag would switch it off again");
     }
     let (ckpt, run_dir) = resolve(&args.target)?;
     let cfg = checkpoint_config_with(&ckpt, &args.set)?;
@@ -244,7 +262,9 @@ pub fn run(args: EvalArgs) -> Result<EvalResult> {
             .unwrap_or_else(|| ckpt.parent().map(Path::to_path_buf).unwrap_or_default())
             .join(match args.terrain_levels {
                 // Not eval.json: the report's Table I reads that one, and
-                // it is the protocol on the levels training starts on.
+                // it is the protocol on the run's own task, on the levels
+                // training starts on.
+                _ if !args.set.is_empty() => "eval-set.json",
                 TerrainLevels::Start => "eval.json",
                 TerrainLevels::All => "eval-all-levels.json",
             })

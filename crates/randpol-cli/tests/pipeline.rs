@@ -137,6 +137,40 @@ fn train_eval_report_on_the_go2_task() {
         "task.randomization.kp_scael=true",
     ]);
     assert!(!ok && err.contains("kp_scael"), "{err}");
+    for (extra, want) in [
+        (
+            vec!["--set", "task.commands.curriculum=true"],
+            "task.commands.",
+        ),
+        (
+            vec![
+                "--set",
+                "task.randomization.push=true",
+                "--no-randomization",
+            ],
+            "--no-randomization",
+        ),
+    ] {
+        let mut a = vec!["eval", runs[0].1.to_str().unwrap()];
+        a.extend(extra);
+        let (ok, _, err) = randpol(&a);
+        assert!(!ok && err.contains(want), "{err}");
+    }
+    // Without --out, a changed task does not overwrite the run's eval.json.
+    let (ok, stdout, err) = randpol(&[
+        "eval",
+        runs[0].1.to_str().unwrap(),
+        "--episodes",
+        "25",
+        "--set",
+        "task.randomization.kd_scale=true",
+    ]);
+    assert!(ok, "{err}");
+    assert!(stdout.contains("eval-set.json"), "{stdout}");
+    let again: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(runs[0].1.join("eval.json")).unwrap())
+            .unwrap();
+    assert_eq!(again, v, "eval.json untouched");
 
     // Report over the three runs.
     let out = root.join("report");

@@ -91,6 +91,16 @@ fn joint_damping_friction_and_armature_reach_each_buckets_model() {
     let got = env.data(3).qfrc_passive()[dof];
     assert!((got - expect).abs() < 1e-9, "{got} vs {expect}");
 
+    // The armature reaches MuJoCo's derived constants (mj_setConst ran on
+    // each bucket): the joint's inverse weight falls as its armature rises.
+    let (lo, hi) = (0..64)
+        .map(|k| (b[k].armature, k))
+        .fold(((f64::INFINITY, 0), (f64::NEG_INFINITY, 0)), |(l, h), x| {
+            (if x.0 < l.0 { x } else { l }, if x.0 > h.0 { x } else { h })
+        });
+    let w = |k: usize| env.model(k).dof_invweight0()[dof];
+    assert!(w(lo.1) > w(hi.1), "invweight {} vs {}", w(lo.1), w(hi.1));
+
     // A seed reproduces the draws, another seed does not.
     let mut again = Go2VecEnv::new(&cfg).unwrap();
     again.reset(0, false);
@@ -154,6 +164,14 @@ fn gain_and_torque_limit_factors_reach_the_applied_torque() {
         0.8,
         1.0,
     );
+    let mut again = Go2VecEnv::new(&cfg).unwrap();
+    again.reset(3, false);
+    assert!(
+        (0..64).all(|i| again.actuator_draw(i) == draws[i]),
+        "seed 3 again"
+    );
+    again.reset(8, false);
+    assert_ne!(again.actuator_draw(0), draws[0], "another seed");
     let ids = env.ids().clone();
     // Give every joint a velocity so the damping term shows.
     for i in 0..64 {
@@ -298,29 +316,87 @@ fn action_latency_is_drawn_per_reset_in_whole_steps_and_bounded() {
     );
 }
 
+/// FNV-1a over every env's qpos and qvel, the policy and critic rows and
+/// the rewards of 20 steps of the default task (4 envs, seed 4, staggered
+/// episode lengths, randomization and noise as the defaults have them).
+fn default_task_digest(cfg: &Go2TaskConfig) -> u64 {
+    let mut env = Go2VecEnv::new(cfg).unwrap();
+    env.reset(4, true);
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut eat = |x: u64| {
+        for b in x.to_le_bytes() {
+            h ^= u64::from(b);
+            h = h.wrapping_mul(0x0100_0000_01b3);
+        }
+    };
+    for t in 0..20 {
+        env.step(&action(t, 4));
+        for i in 0..4 {
+            let d = env.data(i);
+            d.qpos()
+                .iter()
+                .chain(d.qvel())
+                .for_each(|x| eat(x.to_bits()));
+        }
+        let b = env.buffers();
+        b.obs
+            .iter()
+            .chain(&b.critic_obs)
+            .chain(&b.rewards)
+            .for_each(|x| eat(u64::from(x.to_bits())));
+    }
+    h
+}
+
 #[test]
 fn with_every_part_off_the_run_is_what_it_was() {
-    // Each part off draws nothing and scales by exactly 1: the default
-    // task, and the same task with the new ranges widened but switched
-    // off, give identical bits.
+    // The digest the same probe gives on the code before the actuator
+    // randomization existed (commit e2500ce): every part off draws
+    // nothing and scales by exactly 1, so the default task is unchanged
+    // to the bit. Widened ranges of parts that are off change nothing
+    // either.
+    const BEFORE: u64 = 0x9b18_aaa8_6e4e_9c46;
     let base = Go2TaskConfig {
         num_envs: 4,
         threads: 1,
         ..Default::default()
     };
+    assert_eq!(default_task_digest(&base), BEFORE);
     let mut wide = base.clone();
     wide.randomization.kp_scale_range = [0.1, 3.0];
     wide.randomization.joint_damping_range = [1.0, 5.0];
-    let mut a = Go2VecEnv::new(&base).unwrap();
-    let mut b = Go2VecEnv::new(&wide).unwrap();
-    a.reset(4, true);
-    b.reset(4, true);
-    for t in 0..20 {
-        a.step(&action(t, 4));
-        b.step(&action(t, 4));
-    }
-    assert_eq!(states(&a), states(&b));
-    assert_eq!(a.buffers().obs, b.buffers().obs);
+    assert_eq!(default_task_digest(&wide), BEFORE);
+}
+
+#[test]
+fn a_reset_clears_the_delay_line() {
+    // A whole step of latency: after a NaN action ends env 0's episode,
+    // the new episode's first step applies the default pose (zero action)
+    // in all its physics steps, not the dead episode's targets.
+    let mut cfg = quiet(2);
+    cfg.randomization.action_latency = true;
+    cfg.randomization.action_latency_s = [0.02, 0.02];
+    let mut a = Go2VecEnv::new(&cfg).unwrap();
+    a.step(&action(0, 2));
+    let mut bad = action(1, 2);
+    bad[3] = f32::NAN;
+    a.step(&bad);
+    assert_eq!(a.episode_step(0), 0, "env 0 was reset");
+    assert_eq!(a.actuator_draw(0).prev_target, DEFAULT_POSE);
+    // From here env 0 must move as a fresh env given [0, a3] does.
+    let mut fresh = Go2VecEnv::new(&quiet(2)).unwrap();
+    let q0: Vec<u64> = a.data(0).qpos().iter().map(|x| x.to_bits()).collect();
+    let f0: Vec<u64> = fresh.data(0).qpos().iter().map(|x| x.to_bits()).collect();
+    assert_eq!(q0, f0, "both start from the reset pose");
+    let act = action(2, 2);
+    a.step(&act);
+    fresh.step(&[0.0; 24]);
+    let q0: Vec<u64> = a.data(0).qpos().iter().map(|x| x.to_bits()).collect();
+    let f0: Vec<u64> = fresh.data(0).qpos().iter().map(|x| x.to_bits()).collect();
+    assert_eq!(
+        q0, f0,
+        "the first step after the reset held the default pose"
+    );
 }
 
 #[test]

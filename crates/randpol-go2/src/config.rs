@@ -224,7 +224,8 @@ pub struct RandomizationConfig {
     /// `dof_armature`.
     pub armature: bool,
     pub armature_range: Range,
-    /// The rest are drawn per env at every reset, from the env's stream.
+    // The four below are drawn per env at every reset, from the env's
+    // stream.
     /// A factor on `task.kp` for the episode.
     pub kp_scale: bool,
     pub kp_scale_range: Range,
@@ -470,8 +471,6 @@ impl Go2TaskConfig {
             ("joint_damping_range", r.joint_damping_range),
             ("joint_friction_range", r.joint_friction_range),
             ("armature_range", r.armature_range),
-            ("kp_scale_range", r.kp_scale_range),
-            ("kd_scale_range", r.kd_scale_range),
             ("action_latency_s", r.action_latency_s),
         ] {
             let key = format!("randomization.{key}");
@@ -480,15 +479,17 @@ impl Go2TaskConfig {
                 return Err(format!("go2 config: {key} must be >= 0, got {rg:?}"));
             }
         }
-        range(
-            "randomization.torque_limit_scale_range",
-            r.torque_limit_scale_range,
-        )?;
-        if r.torque_limit_scale_range[0] <= 0.0 {
-            return Err(format!(
-                "go2 config: randomization.torque_limit_scale_range must be positive, got {:?}",
-                r.torque_limit_scale_range
-            ));
+        // A factor of 0 is a limp motor, not a different one.
+        for (key, rg) in [
+            ("kp_scale_range", r.kp_scale_range),
+            ("kd_scale_range", r.kd_scale_range),
+            ("torque_limit_scale_range", r.torque_limit_scale_range),
+        ] {
+            let key = format!("randomization.{key}");
+            range(&key, rg)?;
+            if rg[0] <= 0.0 {
+                return Err(format!("go2 config: {key} must be positive, got {rg:?}"));
+            }
         }
         // The delay line holds one policy step of targets.
         let max_latency = r.latency_steps(self.physics_dt)[1];

@@ -1,8 +1,10 @@
 //! The actuator (docs/task.md, Actions): the joint PD law, the motor torque
 //! limits that always apply, and Unitree's Go2HV torque-speed curve that
-//! `task.torque_speed_curve` adds. [`PdActuator::torque`] is the one place a
-//! PD torque is computed: the env's physics steps, the throughput floor of
-//! `bench` and the model tests all call it.
+//! `task.torque_speed_curve` adds. [`PdActuator`] is the one place a PD
+//! torque is computed: the env's physics steps (through
+//! [`PdActuator::scaled`] and [`PdActuator::clip_scaled`], for the actuator
+//! randomization), the throughput floor of `bench` and the model tests
+//! ([`PdActuator::torque`]) all use it.
 
 use crate::TORQUE_LIMITS;
 use crate::config::Go2TaskConfig;

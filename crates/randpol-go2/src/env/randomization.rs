@@ -221,7 +221,8 @@ impl Go2VecEnv {
         self.models[i % self.models.len()].clone()
     }
 
-    /// Draws the buckets of run `seed` (its own stream, `u64::MAX`) and
+    /// Draws the buckets of run `seed` (streams [`BUCKET_STREAM`] and
+    /// [`JOINT_BUCKET_STREAM`]) and
     /// installs them.
     pub(super) fn draw_buckets(&mut self, seed: u64) -> Result<(), String> {
         let r = &self.consts.cfg.randomization;

@@ -248,6 +248,21 @@ pub(super) fn load(env: &mut Go2VecEnv, state: &serde_json::Value) -> Result<(),
         if e.mujoco.len() != mj_len || e.scalars.len() != nsc || !actuator_ok {
             return Err(format!("go2: saved state of env {i} has the wrong size"));
         }
+        if let Some(a) = &e.actuator {
+            let v: Vec<f64> = a.iter().map(|&x| f64::from_bits(x)).collect();
+            let latency = v[3];
+            let sane = v.iter().all(|x| x.is_finite())
+                && latency >= 0.0
+                && latency.fract() == 0.0
+                && latency as usize <= env.consts.cfg.decimation;
+            if !sane {
+                return Err(format!(
+                    "go2: saved actuator draw of env {i} is not one this task can make \
+                     (non-finite, or a latency of {latency} physics steps with decimation {})",
+                    env.consts.cfg.decimation
+                ));
+            }
+        }
     }
     s.buffers.check("go2", n, OBS_DIM, CRITIC_OBS_DIM)?;
     match (&env.consts.terrain, &s.terrain) {
