@@ -80,6 +80,7 @@ fn preset_names_run_on_fixed_axes() {
         "-mlp-critic",
         "-2ms",
         "-fast",
+        "-transfer",
     ];
     for (name, _) in PRESETS {
         if let Some(algo) = name.strip_prefix("pendulum-") {
