@@ -5,25 +5,10 @@
 
 use randpol_core::env::VecEnv;
 
-use crate::config::{Go2TaskConfig, RandomizationConfig};
+use crate::config::Go2TaskConfig;
 use crate::env::*;
+use crate::task_tests::{quiet, spread};
 use crate::{DEFAULT_POSE, NUM_JOINTS, TORQUE_LIMITS};
-
-fn quiet(num_envs: usize) -> Go2TaskConfig {
-    Go2TaskConfig {
-        num_envs,
-        threads: 1,
-        observation_noise: false,
-        randomization: RandomizationConfig::none(),
-        ..Default::default()
-    }
-}
-
-fn spread(v: &[f64]) -> (f64, f64) {
-    let lo = v.iter().cloned().fold(f64::INFINITY, f64::min);
-    let hi = v.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-    (lo, hi)
-}
 
 /// Every value inside `[lo, hi]` and both ends approached within 10%.
 fn covers(name: &str, v: &[f64], lo: f64, hi: f64) {

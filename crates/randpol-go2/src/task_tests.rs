@@ -14,7 +14,7 @@ use crate::{DEFAULT_POSE, NUM_JOINTS, NUM_LEGS};
 
 const DT: f64 = 0.02;
 
-fn quiet(num_envs: usize) -> Go2TaskConfig {
+pub(crate) fn quiet(num_envs: usize) -> Go2TaskConfig {
     Go2TaskConfig {
         num_envs,
         threads: 1,
@@ -689,7 +689,7 @@ fn commands_resample_with_standing_envs() {
 
 // ---------------------------------------------------------------- randomization
 
-fn spread(v: &[f64]) -> (f64, f64) {
+pub(crate) fn spread(v: &[f64]) -> (f64, f64) {
     let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
     let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     (lo, hi)
